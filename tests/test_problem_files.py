@@ -52,6 +52,7 @@ def test_shipped_problem_names():
         "spong_acrobot_min_time.yaml",
         "book_3_1_pendubot_swing_up.yaml",
         "seed003_rest_to_rest.yaml",
+        "seed002_reorientation.yaml",
     } <= names
 
 
