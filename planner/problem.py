@@ -344,19 +344,35 @@ class SimulationGuessSpec(StrictModel):
     duration: Number | None = Field(None, gt=0, description="simulated time [s] (default: the horizon guess)")
 
 
-GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart"]
+class PassivePathSpec(StrictModel):
+    """Active joints moved in stages, passive joints from the conserved momentum (chapter 4 robots)."""
+
+    stages: list[list[str]] | None = Field(
+        None,
+        description=(
+            "active joints moved together in each stage, stages in order (default: all at once to a final q, "
+            "one at a time to an end-effector target) [-]"
+        ),
+    )
+    starts: int = Field(60, ge=1, description="multistart of the stage targets of an end-effector target [-]")
+    seed: int = Field(0, description="random seed of that multistart [-]")
+
+
+GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart", "passive_path"]
 
 
 class GuessSpec(StrictModel):
     """Initial guess (one type, or several candidates: the best solution wins)."""
 
     type: GuessType | Literal["auto"] | list[GuessType] = Field(
-        "auto", description="linear, csv, simulation, rewinding, multistart, a list of them, or auto (by task kind) [-]"
+        "auto",
+        description="linear, csv, simulation, rewinding, multistart, passive_path, a list of them, or auto (by task kind) [-]",
     )
     path: str | None = Field(None, description="CSV trajectory file (type csv), relative to the problem file [path]")
     rewinding: RewindingSpec = Field(default_factory=RewindingSpec)
     multistart: MultistartSpec = Field(default_factory=MultistartSpec)
     simulation: SimulationGuessSpec = Field(default_factory=SimulationGuessSpec)
+    passive_path: PassivePathSpec = Field(default_factory=PassivePathSpec)
 
     @model_validator(mode="after")
     def _csv_path(self):

@@ -121,7 +121,8 @@ class TVLQR(Controller):
         P_k = Q h_k + A_k^T P_{k+1} (A_k - B_k K_k),    P_N = P of the final LQR (Qf default Q),
 
     so that it tends to the continuous-time TVLQR as the grid is refined. Then
-    u = u_ref(t) - K_k (x - x_ref(t)) on [t_k, t_{k+1}), and the final LQR after t_N.
+    u = u_ref(t) - K_k (x - x_ref(t)) on [t_k, t_{k+1}), and the final LQR after t_N (with
+    ``final_lqr=False``: the last gain about the final state, with the input that holds it).
     """
 
     name = "tvlqr"
@@ -149,6 +150,13 @@ class TVLQR(Controller):
         B_all = np.asarray(B_all).reshape(nx, N, nu).transpose(1, 0, 2)
         x_goal = nearest_equilibrium(robot, trajectory.state(trajectory.tf)[0])
         self.final = LQR(robot, x_goal, self.Q if Qf is None else Qf, self.R) if final_lqr else None
+        # without a final LQR the last gain holds the final state after the end; its feedforward
+        # is the input that holds that state at rest (not the plan's last, maybe saturated, u)
+        x_end = trajectory.state(trajectory.tf)[0]
+        try:
+            self._u_hold = equilibrium_input(robot, x_end[: robot.nq]) if np.allclose(x_end[robot.nq :], 0, atol=1e-6) else None
+        except InputError:
+            self._u_hold = None
         P = self.final.P if self.final is not None else _matrix(self.Q if Qf is None else Qf, nx, "Qf")
         K = np.zeros((N, nu, nx))
         for k in range(N - 1, -1, -1):
@@ -175,7 +183,8 @@ class TVLQR(Controller):
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
         tt = min(t, traj.tf)
         e = x - traj.state(tt)[0]
-        u = traj.u(tt)[0] - self.K[k] @ e
+        u_ff = self._u_hold if t > traj.tf and self._u_hold is not None else traj.u(tt)[0]
+        u = u_ff - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="tvlqr", error=float(np.linalg.norm(e)))
         return u
 

@@ -132,6 +132,18 @@ BUILTIN: dict[str, BuiltinRobot] = {
             gravity=0.0,
         ),
         BuiltinRobot(
+            name="planar_pa3",
+            description=(
+                "planar four-link PA^3 in a horizontal plane, joint 1 passive; four uniform 1 kg, 0.75 m "
+                "rods (parameters chosen by planner: the book's 4.4 gives none in the file)"
+            ),
+            source="book section 4.4 (n = 4); parameters: planner's choice",
+            links=(_rod(1.0, 0.75), _rod(1.0, 0.75), _rod(1.0, 0.75), _rod(1.0, 0.75)),
+            passive=(1,),
+            planar=True,
+            gravity=0.0,
+        ),
+        BuiltinRobot(
             name="seed003_arm",
             description="gravity-free two-link arm, joint 1 active, joint 2 passive (with a brake)",
             source="seed 003, Table 1",

@@ -113,6 +113,8 @@ class TaskOCP:
     x_bounds: tuple[np.ndarray, np.ndarray]
     boundary: list[tuple[str, int, float]] = field(default_factory=list)
     """Fixed, non-wrapped entries as ("initial" | "final", state index, value)."""
+    end_effector: tuple[str, np.ndarray] | None = None
+    """Final end-effector target: (frame, fixed (x, y) [m]), when the task gives one."""
 
 
 def build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
@@ -178,6 +180,7 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
     initial_constraints = wrapped(initial, "initial_wrap")
     final_constraints = wrapped(final, "final_wrap")
     ee = task.final.end_effector
+    ee_target = None
     if ee is not None:
         try:
             fid = robot.frame_index(ee.frame)
@@ -185,6 +188,8 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
             raise ProblemError(f"field 'task.final.end_effector.frame': {exc}") from None
         entries = parse_entries(ee.position, ["x", "y", "z"], None, "task.final.end_effector.position")
         idx = [i for i, e in enumerate(entries) if e.lower > -np.inf or e.upper < np.inf]
+        if all(entries[i].value is not None for i in (0, 1)):
+            ee_target = (ee.frame, np.array([entries[0].value, entries[1].value]))
         if idx:
             p_all, _ = robot.casadi.frame_placement(x[:nq])
             p = p_all[:, fid][idx]
@@ -279,4 +284,5 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
         u_bounds=(u_lower[:nu], u_upper[:nu]),
         x_bounds=(x_lower, x_upper),
         boundary=boundary,
+        end_effector=ee_target,
     )

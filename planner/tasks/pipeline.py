@@ -26,6 +26,7 @@ from ..robot import Robot
 from ..sim.plant import Plant
 from ..trajectory import Trajectory, Verification, piecewise_constant, verify
 from .build import TaskOCP, build_ocp, load_robot
+from .passive_path import passive_path_guess
 from .rewinding import RewindingResult, rewinding
 
 
@@ -241,6 +242,10 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
             guesses.append(from_trajectory(traj, ocp.nu, "csv"))
         elif kind == "simulation":
             guesses.append(_simulation_guess(problem, task))
+        elif kind == "passive_path":
+            spec = problem.initial_guess.passive_path
+            say("passive path: active joints in stages, passive joints from the conserved momentum ...")
+            guesses.append(passive_path_guess(task, spec.stages, starts=spec.starts, seed=spec.seed))
         elif kind == "rewinding":
             say("rewinding: searching the friction coefficient mu ...")
             spec = problem.initial_guess.rewinding
