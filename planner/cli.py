@@ -42,7 +42,9 @@ def _cmd_robots(args: argparse.Namespace) -> int:
             row.append(f"{err:.1e}")
         table.add_row(*row)
     if args.check:
-        table.caption = f"ABA rel. err.: max |ddq - pin.aba| / max(1, |pin.aba|) over {args.states} random states"
+        table.caption = (
+            f"ABA rel. err.: max |ddq - pin.aba| / max(1, |pin.aba|) over {args.states} random states"
+        )
     Console().print(table)
     if args.all:
         print("\n".join(robots.names()))
@@ -93,7 +95,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     problem = _load_problem(args.problem)
     robot = load_robot(problem)
     build_ocp(problem, robot)  # boundary conditions, joints and frames are checked here
-    print(f"{args.problem}: valid ({problem.name}: {robot.name}, {problem.task.kind}, {problem.transcription.method})")
+    print(
+        f"{args.problem}: valid ({problem.name}: {robot.name}, {problem.task.kind}, {problem.transcription.method})"
+    )
     return 0
 
 
@@ -110,18 +114,58 @@ def _study_table(study):
     from rich.table import Table
 
     table = Table(title=f"closed loop: {study.problem.name} ({study.robot.name})")
-    for col, justify in (("controller", "left"), ("case", "left"), ("success", "center"), ("swing-up [s]", "right"),
-                         ("final |x - x_goal|", "right"), ("max |u| [N m]", "right"), ("int u^2 [N^2 m^2 s]", "right"),
-                         ("smoothness [N m]", "right"), ("RealAI score", "right")):
+    for col, justify in (
+        ("controller", "left"),
+        ("case", "left"),
+        ("success", "center"),
+        ("swing-up [s]", "right"),
+        ("final |x - x_goal|", "right"),
+        ("max |u| [N m]", "right"),
+        ("int u^2 [N^2 m^2 s]", "right"),
+        ("smoothness [N m]", "right"),
+        ("RealAI score", "right"),
+    ):
         table.add_column(col, justify=justify)
     for row in study.table():
         su = row["swingup_time"]
         table.add_row(
-            row["controller"], row["case"], "yes" if row["success"] else ("NO" if row["status"] == "ok" else row["status"]),
-            "-" if su is None else f"{su:.3f}", f"{row['final_error']:.1e}", f"{row['max_abs_u']:.3g}",
-            f"{row['torque_cost']:.4g}", f"{row['torque_smoothness']:.3g}", f"{row['realai_score']:.3f}",
+            row["controller"],
+            row["case"],
+            "yes" if row["success"] else ("NO" if row["status"] == "ok" else row["status"]),
+            "-" if su is None else f"{su:.3f}",
+            f"{row['final_error']:.1e}",
+            f"{row['max_abs_u']:.3g}",
+            f"{row['torque_cost']:.4g}",
+            f"{row['torque_smoothness']:.3g}",
+            f"{row['realai_score']:.3f}",
         )
     return table
+
+
+def _solve_time_lines(study) -> list[str]:
+    """Per controller that logs solve times (NMPC): median, p99, max solve time [ms] over all its
+    runs' samples and the real-time factor (simulated time / wall-clock time of the loops)."""
+    import numpy as np
+
+    lines = []
+    for name in dict.fromkeys(r.controller for r in study.runs):
+        runs = [r for r in study.runs if r.controller == name]
+        times = [row["solve_time"] for r in runs for row in r.result.controller_log if "solve_time" in row]
+        if not times:
+            continue
+        times = np.asarray(times, dtype=float)
+        simulated = sum(float(r.result.t[-1] - r.result.t[0]) for r in runs)
+        wall = sum(r.wall_time for r in runs)
+        rows = [row for r in runs for row in r.result.controller_log if "solve_time" in row]
+        fallback = sum(bool(row.get("fallback")) for row in rows)
+        median, p99 = np.median(times) * 1e3, np.percentile(times, 99) * 1e3
+        lines.append(
+            f"{name} solve time: median {median:.3f} ms, p99 {p99:.3f} ms, max {times.max() * 1e3:.3f} ms "
+            f"over {len(times)} solves; real-time factor {simulated / wall:.1f}x (simulated / wall-clock "
+            f"time of the closed loops; {simulated / times.sum():.1f}x counting solves only); "
+            f"fallback on {fallback} solves"
+        )
+    return lines
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
@@ -135,7 +179,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     console = _stderr_console(args.quiet)
     console.print(f"planning the reference of {problem.name} ...")
     study = run_study(
-        problem, controllers=args.controllers, case_sets=args.cases, progress=not args.quiet,
+        problem,
+        controllers=args.controllers,
+        case_sets=args.cases,
+        progress=not args.quiet,
     )
     Console(width=None if sys.stdout.isatty() else 160).print(_study_table(study))
     if args.out:
@@ -145,6 +192,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         nominal = [r for r in study.runs if r.case == "nominal"]
         for run in nominal:
             run.result.trajectory.to_csv(out / f"closed_loop_{run.controller}.csv", run.result.t)
+    for line in _solve_time_lines(study):
+        print(line)
     ok, total = study.successes()
     console.print(f"{ok}/{total} runs succeeded")
     return 0 if all(r.converged for r in study.runs if r.case == "nominal") else 1
@@ -171,8 +220,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("robots", help="list the built-in robots (and check their symbolic dynamics)")
-    p.add_argument("names", nargs="*", help="robots to show (default: the built-ins and three example-robot-data arms)")
-    p.add_argument("--check", action="store_true", help="compare the CasADi ABA with pin.aba on random states")
+    p.add_argument(
+        "names", nargs="*", help="robots to show (default: the built-ins and three example-robot-data arms)"
+    )
+    p.add_argument(
+        "--check", action="store_true", help="compare the CasADi ABA with pin.aba on random states"
+    )
     p.add_argument("--states", type=int, default=200, help="random states for --check")
     p.add_argument("--seed", type=int, default=0, help="seed of the random states")
     p.add_argument("--all", action="store_true", help="also print every loadable robot name")

@@ -60,7 +60,11 @@ def evaluate_expression(text: str) -> float:
     def ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
             return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool)
+        ):
             return float(node.value)
         if isinstance(node, ast.Name) and node.id in _NAMES:
             return _NAMES[node.id]
@@ -99,11 +103,19 @@ class JointOptions(StrictModel):
     stiffness: Number | None = Field(None, ge=0, description="spring stiffness [N m/rad]")
     rest_angle: Number | None = Field(None, description="spring rest angle [rad]")
     damping: Number | None = Field(None, ge=0, description="viscous damping [N m s/rad]")
-    friction: Number | None = Field(None, ge=0, description="Coulomb friction torque [N m] (smoothed with tanh)")
-    friction_sharpness: Number | None = Field(None, gt=0, description="tanh sharpness of the Coulomb friction [s/rad]")
+    friction: Number | None = Field(
+        None, ge=0, description="Coulomb friction torque [N m] (smoothed with tanh)"
+    )
+    friction_sharpness: Number | None = Field(
+        None, gt=0, description="tanh sharpness of the Coulomb friction [s/rad]"
+    )
     armature: Number | None = Field(None, ge=0, description="rotor inertia reflected to the joint [kg m^2]")
-    effort_limit: Number | None = Field(None, gt=0, description="actuator torque limit |u| <= effort_limit [N m]")
-    velocity_limit: Number | None = Field(None, gt=0, description="|v| <= velocity_limit along the path [rad/s]")
+    effort_limit: Number | None = Field(
+        None, gt=0, description="actuator torque limit |u| <= effort_limit [N m]"
+    )
+    velocity_limit: Number | None = Field(
+        None, gt=0, description="|v| <= velocity_limit along the path [rad/s]"
+    )
     position_limits: tuple[Number, Number] | None = Field(
         None, description="[lower, upper] joint angle along the path [rad]"
     )
@@ -122,10 +134,16 @@ class RobotSpec(StrictModel):
     name: str = Field(
         description="built-in robot name, 'example-robot-data:<name>', or a URDF path relative to the problem file [-]"
     )
-    actuated: list[str] | None = Field(None, description="actuated joint names (default: the robot's own) [-]")
-    gravity: Number | None = Field(None, ge=0, description="gravity magnitude along -z [m/s^2] (default: the robot's)")
+    actuated: list[str] | None = Field(
+        None, description="actuated joint names (default: the robot's own) [-]"
+    )
+    gravity: Number | None = Field(
+        None, ge=0, description="gravity magnitude along -z [m/s^2] (default: the robot's)"
+    )
     joints: dict[str, JointOptions] = Field(default_factory=dict, description="options by joint name")
-    all_joints: JointOptions | None = Field(None, description="options applied to every joint (joints override)")
+    all_joints: JointOptions | None = Field(
+        None, description="options applied to every joint (joints override)"
+    )
 
 
 # ---------------------------------------------------------------------------- task
@@ -167,7 +185,8 @@ class StateSpec(StrictModel):
 
     q: EntryField | None = Field(None, description="joint angles [rad]: per joint name, a list, or one value")
     v: EntryField | None = Field(
-        None, description="joint velocities [rad/s]: per joint name, a list, or one value (default 0: at rest)"
+        None,
+        description="joint velocities [rad/s]: per joint name, a list, or one value (default 0: at rest)",
     )
 
 
@@ -264,13 +283,15 @@ class MeshRefinementSpec(StrictModel):
 
 class TranscriptionSpec(StrictModel):
     method: Literal["radau", "legendre", "hermite_simpson", "multiple_shooting"] = Field(
-        "radau", description="direct collocation (radau, legendre), hermite_simpson, or multiple_shooting (RK4) [-]"
+        "radau",
+        description="direct collocation (radau, legendre), hermite_simpson, or multiple_shooting (RK4) [-]",
     )
     intervals: int = Field(100, ge=2, le=20000, description="number of intervals N [-]")
     degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree d [-]")
     rk4_steps: int = Field(4, ge=1, le=100, description="RK4 sub-steps per interval (multiple shooting) [-]")
     interval_lengths: Literal["uniform", "optimized"] = Field(
-        "uniform", description="uniform h = T/N, or lengths optimized as variables, bounded to 0.2..5 x T/N [-]"
+        "uniform",
+        description="uniform h = T/N, or lengths optimized as variables, bounded to 0.2..5 x T/N [-]",
     )
     mesh_refinement: MeshRefinementSpec | None = Field(None, description="mesh refinement (off if absent)")
 
@@ -281,8 +302,12 @@ class RewindingSpec(StrictModel):
     friction tau = -mu v on the active joints, search mu for the shortest settling time t_d,
     then reverse time and velocities."""
 
-    epsilon: Number = Field(0.01, description="offset of the start of the fall from the target, on joint_offset [rad]")
-    joint_offset: str | None = Field(None, description="joint whose angle is offset by epsilon (default: the first) [-]")
+    epsilon: Number = Field(
+        0.01, description="offset of the start of the fall from the target, on joint_offset [rad]"
+    )
+    joint_offset: str | None = Field(
+        None, description="joint whose angle is offset by epsilon (default: the first) [-]"
+    )
     mu_min: Number = Field(0.0012, gt=0, description="smallest friction coefficient searched [N m s/rad]")
     mu_max: Number = Field(0.003, gt=0, description="largest friction coefficient searched [N m s/rad]")
     mu_step: Number = Field(2e-5, gt=0, description="grid step of the global search [N m s/rad]")
@@ -292,12 +317,17 @@ class RewindingSpec(StrictModel):
         description="t_d: first entry into the settling set, entry after which the state stays, or angles only [-]",
     )
     angle_tolerance: list[Number] | Number = Field(
-        [0.05 * math.pi, 0.05], description="settling set half-widths of the angles, per joint [rad] (book (3.78))"
+        [0.05 * math.pi, 0.05],
+        description="settling set half-widths of the angles, per joint [rad] (book (3.78))",
     )
-    velocity_tolerance: list[Number] | Number = Field(0.05, description="settling set half-widths of velocities [rad/s]")
+    velocity_tolerance: list[Number] | Number = Field(
+        0.05, description="settling set half-widths of velocities [rad/s]"
+    )
     step: Number = Field(1e-3, gt=0, description="RK4 step of the fall simulation [s]")
     max_time: Number = Field(40.0, gt=0, description="longest fall simulated [s]")
-    max_torque: Number | None = Field(None, gt=0, description="only accept mu whose peak |tau| stays below this [N m]")
+    max_torque: Number | None = Field(
+        None, gt=0, description="only accept mu whose peak |tau| stays below this [N m]"
+    )
     torque_bound: bool = Field(
         False,
         description="bound the OCP's torques by the rewinding trajectory's peak |u| (the book 3.2 comparison) [-]",
@@ -337,7 +367,9 @@ class MultistartSpec(StrictModel):
 class SimulationGuessSpec(StrictModel):
     """A controller simulated from the initial state (numeric plant)."""
 
-    controller: Literal["zero", "constant", "pd"] = Field("zero", description="zero torque, constant u, or PD to the final q [-]")
+    controller: Literal["zero", "constant", "pd"] = Field(
+        "zero", description="zero torque, constant u, or PD to the final q [-]"
+    )
     u: list[Number] | Number = Field(0.0, description="constant torque [N m] (controller: constant)")
     kp: Number = Field(10.0, ge=0, description="PD stiffness [N m/rad]")
     kd: Number = Field(2.0, ge=0, description="PD damping [N m s/rad]")
@@ -368,7 +400,9 @@ class GuessSpec(StrictModel):
         "auto",
         description="linear, csv, simulation, rewinding, multistart, passive_path, a list of them, or auto (by task kind) [-]",
     )
-    path: str | None = Field(None, description="CSV trajectory file (type csv), relative to the problem file [path]")
+    path: str | None = Field(
+        None, description="CSV trajectory file (type csv), relative to the problem file [path]"
+    )
     rewinding: RewindingSpec = Field(default_factory=RewindingSpec)
     multistart: MultistartSpec = Field(default_factory=MultistartSpec)
     simulation: SimulationGuessSpec = Field(default_factory=SimulationGuessSpec)
@@ -386,10 +420,12 @@ class ContinuationSpec(StrictModel):
     """Solves run before the final one, each warm-starting the next."""
 
     effort_weights: list[Number] | None = Field(
-        None, description="effort weights [1/(N^2 m^2 s)] solved in order before the objective's own (default for time: [0.1, 0.01])"
+        None,
+        description="effort weights [1/(N^2 m^2 s)] solved in order before the objective's own (default for time: [0.1, 0.01])",
     )
     torque_scales: list[Number] = Field(
-        default_factory=list, description="torque-bound factors solved in order before 1 (e.g. [2, 1.5, 1.2]) [-]"
+        default_factory=list,
+        description="torque-bound factors solved in order before 1 (e.g. [2, 1.5, 1.2]) [-]",
     )
     fixed_time_first: bool = Field(
         True,
@@ -408,13 +444,21 @@ class SolverSpec(StrictModel):
     name: Literal["ipopt", "fatrop", "sqpmethod"] = Field("ipopt", description="CasADi NLP solver [-]")
     max_iterations: int = Field(3000, ge=1, description="iteration limit [-]")
     tolerance: Number = Field(1e-8, gt=0, description="convergence tolerance [-]")
-    options: dict[str, Any] = Field(default_factory=dict, description="options passed to the solver, in its own units [-]")
+    options: dict[str, Any] = Field(
+        default_factory=dict, description="options passed to the solver, in its own units [-]"
+    )
 
 
 class VerificationSpec(StrictModel):
-    samples_per_interval: int = Field(20, ge=20, description="dense resampling for the check, >= 20 per interval [-]")
-    passive_residual: Number = Field(1e-6, gt=0, description="largest passive-joint torque residual accepted [N m]")
-    bounds: Number = Field(1e-6, gt=0, description="largest bound or boundary-condition violation accepted [SI]")
+    samples_per_interval: int = Field(
+        20, ge=20, description="dense resampling for the check, >= 20 per interval [-]"
+    )
+    passive_residual: Number = Field(
+        1e-6, gt=0, description="largest passive-joint torque residual accepted [N m]"
+    )
+    bounds: Number = Field(
+        1e-6, gt=0, description="largest bound or boundary-condition violation accepted [SI]"
+    )
 
 
 class OutputSpec(StrictModel):
@@ -422,13 +466,17 @@ class OutputSpec(StrictModel):
     mcap: bool = Field(True, description="write trajectory.mcap [-]")
     plots: bool = Field(True, description="write PNG plots [-]")
     sample_period: Number = Field(1e-3, gt=0, description="time step of the CSV and MCAP samples [s]")
-    rewinding: bool = Field(True, description="also write the rewinding trajectory (rewinding.csv) when computed [-]")
+    rewinding: bool = Field(
+        True, description="also write the rewinding trajectory (rewinding.csv) when computed [-]"
+    )
     verification: VerificationSpec = Field(default_factory=VerificationSpec)
 
 
 # ---------------------------------------------------------------------------- closed loop
 class TVLQRSpec(StrictModel):
-    Q: list[Number] | Number = Field([100.0, 100.0, 10.0, 10.0], description="state weights, diagonal [1/rad^2, 1/(rad/s)^2]")
+    Q: list[Number] | Number = Field(
+        [100.0, 100.0, 10.0, 10.0], description="state weights, diagonal [1/rad^2, 1/(rad/s)^2]"
+    )
     R: list[Number] | Number = Field(0.1, description="torque weights, diagonal [1/(N m)^2]")
 
 
@@ -438,7 +486,9 @@ class PDSpec(StrictModel):
 
 
 class PolePlacementSpec(StrictModel):
-    poles: list[Number] = Field([-5.5, -8.0, -10.0, -15.0], description="closed-loop eigenvalues of the error dynamics [1/s]")
+    poles: list[Number] = Field(
+        [-5.5, -8.0, -10.0, -15.0], description="closed-loop eigenvalues of the error dynamics [1/s]"
+    )
 
 
 class EnergySpec(StrictModel):
@@ -450,8 +500,12 @@ class EnergySpec(StrictModel):
     gamma0: Number = Field(1.6, gt=0, description="gamma = gamma0 (E + E0 + eps) [1/J]")
     eps: Number = Field(0.5, gt=0, description="offset of gamma [J]")
     E0: Number | None = Field(None, description="target energy (default: upright at rest) [J]")
-    F: list[Number] | None = Field(None, description="balance gain, tau = -F x (default: LQR with Q = I, R = 0.5) [N m/rad, N m s/rad]")
-    eps_q: tuple[Number, Number] = Field((math.pi / 6, math.pi / 6), description="attractive area: |q1|, |q1 + q2| [rad]")
+    F: list[Number] | None = Field(
+        None, description="balance gain, tau = -F x (default: LQR with Q = I, R = 0.5) [N m/rad, N m s/rad]"
+    )
+    eps_q: tuple[Number, Number] = Field(
+        (math.pi / 6, math.pi / 6), description="attractive area: |q1|, |q1 + q2| [rad]"
+    )
     eps_E: Number = Field(1.0, gt=0, description="attractive area: |E - E0| [J]")
 
 
@@ -469,15 +523,70 @@ class SlidingModeSpec(StrictModel):
     r: Number = Field(0.6, gt=0, lt=1, description="reaching exponent [-]")
 
 
-ControllerName = Literal["tvlqr", "pd", "feedforward", "pole_placement", "collocated_pfl", "noncollocated_pfl", "ftsm", "energy"]
-CaseSet = Literal["nominal", "book_3_2", "book_3_2_parts", "params_10", "params_20", "delays", "impulse"]
+class NMPCSpec(StrictModel):
+    """Nonlinear MPC tracking the reference (:class:`planner.control.NMPC`)."""
+
+    horizon: int = Field(25, ge=1, description="shooting steps N [-]")
+    dt: Number = Field(0.02, gt=0, description="shooting step and re-solve period [s]")
+    substeps: int = Field(2, ge=1, description="RK4 steps per shooting step [-]")
+    Q: list[Number] | Number | None = Field(
+        None,
+        description="state weights, diagonal (default: 10 per angle, 1 per velocity) [1/rad^2, 1/(rad/s)^2]",
+    )
+    R: list[Number] | Number = Field(0.1, description="torque weights, diagonal [1/(N m)^2]")
+    solver: Literal["sqpmethod", "fatrop", "ipopt"] = Field("sqpmethod", description="NLP solver [-]")
+    qpsol: Literal["qrqp", "osqp", "hpipm"] = Field("qrqp", description="QP solver of sqpmethod [-]")
+    rti: bool = Field(True, description="sqpmethod: one SQP step per sample (real-time iteration) [-]")
+    max_iterations: int = Field(100, ge=1, description="iteration cap of the converging solvers [-]")
+    codegen: bool = Field(
+        True, description="generate and compile C for the solver (falls back if no compiler) [-]"
+    )
+    time_budget: Number | None = Field(
+        None, gt=0, description="a slower solve is not applied (default: none) [s]"
+    )
+
+
+class NMPCSlidingModeSpec(StrictModel):
+    """Book 4.6: NMPC plans toward task.final.end_effector online, FTSM (verify.ftsm) tracks it."""
+
+    horizon: int = Field(20, ge=1, description="shooting steps N [-]")
+    dt: Number = Field(0.1, gt=0, description="shooting step [s]")
+    replan: Number | None = Field(None, gt=0, description="re-planning period (default dt) [s]")
+    end_weight: Number = Field(1e4, ge=0, description="terminal weight on the end-point error [1/m^2]")
+    stage_weight: Number = Field(10.0, ge=0, description="stage weight on the end-point error [1/(m^2 s)]")
+    velocity_weight: Number = Field(
+        100.0, ge=0, description="terminal weight on the joint velocities [s^2/rad^2]"
+    )
+    R: Number = Field(0.01, gt=0, description="torque weight [1/(N^2 m^2 s)]")
+    u_max: Number | None = Field(
+        None, gt=0, description="torque bound of the plan (default: the effort limits) [N m]"
+    )
+
+
+ControllerName = Literal[
+    "tvlqr",
+    "pd",
+    "feedforward",
+    "pole_placement",
+    "collocated_pfl",
+    "noncollocated_pfl",
+    "ftsm",
+    "energy",
+    "nmpc",
+    "nmpc_ftsm",
+]
+CaseSet = Literal[
+    "nominal", "book_3_2", "book_3_2_parts", "params_10", "params_20", "delays", "impulse", "book_4_6"
+]
 
 
 class ImpulseSpec(StrictModel):
     torque: Number = Field(1.0, description="torque of the pulse on joint [N m]")
     duration: Number = Field(0.01, gt=0, description="length of the pulse [s]")
     joint: str | None = Field(None, description="joint pushed (default: the first passive joint) [-]")
-    at: Number = Field(0.5, ge=0, le=1, description="time of the pulse as a fraction of the reference duration [-]")
+    at: Number = Field(
+        0.5, ge=0, le=1, description="time of the pulse as a fraction of the reference duration [-]"
+    )
 
 
 class VerifySpec(StrictModel):
@@ -486,13 +595,17 @@ class VerifySpec(StrictModel):
     controllers: list[ControllerName] = Field(["tvlqr"], description="controllers compared [-]")
     reference: Literal["planned", "rewinding"] = Field("planned", description="trajectory tracked [-]")
     plan_torque_fraction: Number = Field(
-        1.0, gt=0, le=1, description="plan within this fraction of the effort limits, keeping the rest for feedback [-]"
+        1.0,
+        gt=0,
+        le=1,
+        description="plan within this fraction of the effort limits, keeping the rest for feedback [-]",
     )
     duration: Number | None = Field(None, gt=0, description="simulated time (default: reference + 5 s) [s]")
     plant_dt: Number = Field(1e-3, gt=0, description="plant RK4 step [s]")
     control_dt: Number = Field(1e-3, gt=0, description="controller period [s]")
     cases: list[CaseSet] = Field(
-        ["nominal", "book_3_2", "params_10", "params_20", "delays", "impulse"], description="named case sets [-]"
+        ["nominal", "book_3_2", "params_10", "params_20", "delays", "impulse"],
+        description="named case sets [-]",
     )
     success_tolerance: Number = Field(1e-2, gt=0, description="final |x - x_goal| for success [rad, rad/s]")
     seed: int = Field(0, description="seed of the noise [-]")
@@ -503,6 +616,8 @@ class VerifySpec(StrictModel):
     energy: EnergySpec = Field(default_factory=EnergySpec)
     pfl: PFLSpec = Field(default_factory=PFLSpec)
     ftsm: SlidingModeSpec = Field(default_factory=SlidingModeSpec)
+    nmpc: NMPCSpec = Field(default_factory=NMPCSpec)
+    nmpc_ftsm: NMPCSlidingModeSpec = Field(default_factory=NMPCSlidingModeSpec)
 
 
 class Problem(StrictModel):
@@ -570,7 +685,9 @@ class Problem(StrictModel):
         except RecursionError:
             raise ProblemError(f"{label}: YAML nested too deeply") from None
         if not isinstance(data, dict):
-            raise ProblemError(f"{label}: expected a mapping of problem fields at the top level, got {type(data).__name__}")
+            raise ProblemError(
+                f"{label}: expected a mapping of problem fields at the top level, got {type(data).__name__}"
+            )
         try:
             problem = cls.model_validate(data)
         except ValidationError as exc:
@@ -589,7 +706,9 @@ def _clean_location(loc: tuple) -> str:
     models = {cls.__name__ for cls in _all_models()}
     parts = []
     for part in loc:
-        if isinstance(part, str) and ("[" in part or part in _TYPE_TAGS or part in models or part.startswith("function-")):
+        if isinstance(part, str) and (
+            "[" in part or part in _TYPE_TAGS or part in models or part.startswith("function-")
+        ):
             continue
         parts.append(str(part))
     return ".".join(parts) or "(top level)"

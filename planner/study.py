@@ -10,13 +10,19 @@ Case sets (``verify.cases``):
 - ``params_10`` / ``params_20``: every body's mass and every body's inertia scaled by +-10 % /
   +-20 % one at a time, and all of them together;
 - ``delays``: control delays of 1 to 5 samples;
-- ``impulse``: a torque pulse on a (passive) joint in the middle of the reference.
+- ``impulse``: a torque pulse on a (passive) joint in the middle of the reference;
+- ``book_4_6`` (three-link arms): masses and inertias off by 10 % in mixed directions and
+  uniform torque noise of peak 0.5 N m on the last joint from 2 s to 8 s.
+
+``nmpc_ftsm`` (book 4.6) plans online toward ``task.final.end_effector``: it needs no reference,
+and its runs are scored by the end-point error [m] (``final_error``).
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +31,15 @@ from .errors import ProblemError
 from .metrics import Scores, scores_of
 from .problem import Problem, VerifySpec
 from .robot import Robot
-from .sim import BodyScaling, Impulse, MeasurementNoise, Perturbations, SimulationResult, simulate
+from .sim import (
+    BodyScaling,
+    Impulse,
+    MeasurementNoise,
+    Perturbations,
+    SimulationResult,
+    TorqueNoise,
+    simulate,
+)
 from .trajectory import Trajectory
 
 
@@ -35,7 +49,7 @@ class Case:
     perturbations: Perturbations = field(default_factory=Perturbations)
 
 
-def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory) -> list[Case]:
+def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory | None) -> list[Case]:
     """The named case sets of a study, expanded."""
     bodies = robot.joint_names
     out: list[Case] = []
@@ -49,7 +63,10 @@ def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory) -> list[Cas
                 Case(
                     "book 3.2 (m1, J1 +10 %, m2, J2 -10 %, noise, friction)",
                     Perturbations(
-                        bodies={bodies[0]: BodyScaling(mass=1.1, inertia=1.1), bodies[1]: BodyScaling(mass=0.9, inertia=0.9)},
+                        bodies={
+                            bodies[0]: BodyScaling(mass=1.1, inertia=1.1),
+                            bodies[1]: BodyScaling(mass=0.9, inertia=0.9),
+                        },
                         measurement_noise=MeasurementNoise("uniform", q=0.1, v=0.3),
                         extra_damping={bodies[0]: 0.0002, bodies[1]: 0.002},
                     ),
@@ -58,7 +75,10 @@ def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory) -> list[Cas
         elif name == "book_3_2_parts":
             if len(bodies) != 2:
                 raise ProblemError("verify.cases: book_3_2_parts is defined for two-link robots")
-            scaled = {bodies[0]: BodyScaling(mass=1.1, inertia=1.1), bodies[1]: BodyScaling(mass=0.9, inertia=0.9)}
+            scaled = {
+                bodies[0]: BodyScaling(mass=1.1, inertia=1.1),
+                bodies[1]: BodyScaling(mass=0.9, inertia=0.9),
+            }
             out.append(Case("book 3.2 parameters only", Perturbations(bodies=scaled)))
             out.append(
                 Case(
@@ -66,23 +86,68 @@ def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory) -> list[Cas
                     Perturbations(bodies=scaled, extra_damping={bodies[0]: 0.0002, bodies[1]: 0.002}),
                 )
             )
-            out.append(Case("book 3.2 noise only", Perturbations(measurement_noise=MeasurementNoise("uniform", q=0.1, v=0.3))))
+            out.append(
+                Case(
+                    "book 3.2 noise only",
+                    Perturbations(measurement_noise=MeasurementNoise("uniform", q=0.1, v=0.3)),
+                )
+            )
         elif name in ("params_10", "params_20"):
             pct = 10 if name == "params_10" else 20
             for sign in (+1, -1):
                 s = 1 + sign * pct / 100
                 for body in bodies:
-                    out.append(Case(f"{body} mass {sign * pct:+d} %", Perturbations(bodies={body: BodyScaling(mass=s)})))
-                    out.append(Case(f"{body} inertia {sign * pct:+d} %", Perturbations(bodies={body: BodyScaling(inertia=s)})))
-                out.append(Case(f"all masses and inertias {sign * pct:+d} %", Perturbations.scale_all(s, s, bodies)))
+                    out.append(
+                        Case(
+                            f"{body} mass {sign * pct:+d} %",
+                            Perturbations(bodies={body: BodyScaling(mass=s)}),
+                        )
+                    )
+                    out.append(
+                        Case(
+                            f"{body} inertia {sign * pct:+d} %",
+                            Perturbations(bodies={body: BodyScaling(inertia=s)}),
+                        )
+                    )
+                out.append(
+                    Case(f"all masses and inertias {sign * pct:+d} %", Perturbations.scale_all(s, s, bodies))
+                )
         elif name == "delays":
             for d in range(1, 6):
-                out.append(Case(f"delay {d} sample{'s' if d > 1 else ''} ({d * spec.control_dt * 1e3:g} ms)", Perturbations(delay=d)))
+                out.append(
+                    Case(
+                        f"delay {d} sample{'s' if d > 1 else ''} ({d * spec.control_dt * 1e3:g} ms)",
+                        Perturbations(delay=d),
+                    )
+                )
+        elif name == "book_4_6":
+            if len(bodies) != 3:
+                raise ProblemError("verify.cases: book_4_6 is defined for three-link robots")
+            out.append(
+                Case(
+                    "book 4.6 (m1, J1 +10 %, m2, J2 -10 %, m3 +10 %, J3 -10 %, "
+                    "torque noise 0.5 N m on joint 3, 2-8 s)",
+                    Perturbations(
+                        bodies={
+                            bodies[0]: BodyScaling(mass=1.1, inertia=1.1),
+                            bodies[1]: BodyScaling(mass=0.9, inertia=0.9),
+                            bodies[2]: BodyScaling(mass=1.1, inertia=0.9),
+                        },
+                        torque_noise=(TorqueNoise(2.0, 8.0, 0.5, (bodies[2],)),),
+                    ),
+                )
+            )
         elif name == "impulse":
+            if reference is None:
+                raise ProblemError(
+                    "verify.cases: impulse is timed by the reference; online planners have none"
+                )
             imp = spec.impulse
             joint = imp.joint or (robot.passive[0] if robot.passive else robot.joint_names[0])
             if joint not in robot.joint_names:
-                raise ProblemError(f"verify.impulse.joint: unknown joint '{joint}'; joints are {robot.joint_names}")
+                raise ProblemError(
+                    f"verify.impulse.joint: unknown joint '{joint}'; joints are {robot.joint_names}"
+                )
             torque = np.zeros(robot.nv)
             torque[robot.v_index(joint)] = imp.torque
             t = reference.t0 + imp.at * reference.duration
@@ -95,8 +160,9 @@ def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory) -> list[Cas
     return out
 
 
-def make_controller(name: str, robot: Robot, reference: Trajectory, spec: VerifySpec):
-    """A controller of the study by name, configured from the problem's verify section."""
+def make_controller(name: str, robot: Robot, reference: Trajectory | None, spec: VerifySpec, target=None):
+    """A controller of the study by name, configured from the problem's verify section (``target``:
+    (frame, (x, y) [m]) of an end-effector task, for ``nmpc_ftsm``)."""
     from . import control
 
     if name == "tvlqr":
@@ -120,8 +186,53 @@ def make_controller(name: str, robot: Robot, reference: Trajectory, spec: Verify
         e = spec.energy
         F = None if e.F is None else np.atleast_2d(e.F)
         return control.EnergySwingUp(
-            robot, alpha1=e.alpha1, alpha2=e.alpha2, eta=e.eta, gamma0=e.gamma0, eps=e.eps, E0=e.E0, F=F,
-            eps_q=tuple(e.eps_q), eps_E=e.eps_E,
+            robot,
+            alpha1=e.alpha1,
+            alpha2=e.alpha2,
+            eta=e.eta,
+            gamma0=e.gamma0,
+            eps=e.eps,
+            E0=e.E0,
+            F=F,
+            eps_q=tuple(e.eps_q),
+            eps_E=e.eps_E,
+        )
+    if name == "nmpc":
+        n = spec.nmpc
+        return control.NMPC(
+            robot,
+            reference,
+            horizon=n.horizon,
+            dt=n.dt,
+            substeps=n.substeps,
+            Q=n.Q,
+            R=n.R,
+            solver=n.solver,
+            qpsol=n.qpsol,
+            rti=n.rti,
+            max_iterations=n.max_iterations,
+            codegen=n.codegen,
+            time_budget=n.time_budget,
+        )
+    if name == "nmpc_ftsm":
+        if target is None:
+            raise ProblemError(
+                "verify.controllers: nmpc_ftsm needs task.final.end_effector with fixed x, y [m]"
+            )
+        n, f = spec.nmpc_ftsm, spec.ftsm
+        return control.NMPCSlidingMode(
+            robot,
+            target[1],
+            frame=target[0],
+            horizon=n.horizon,
+            dt=n.dt,
+            replan=n.replan,
+            end_weight=n.end_weight,
+            stage_weight=n.stage_weight,
+            velocity_weight=n.velocity_weight,
+            R=n.R,
+            u_max=n.u_max,
+            ftsm={"alpha": f.alpha, "beta": f.beta, "p": f.p, "k1": f.k1, "k2": f.k2, "r": f.r},
         )
     raise ProblemError(f"verify.controllers: unknown controller {name!r}")
 
@@ -134,6 +245,8 @@ class Run:
     scores: Scores
     converged: bool
     """Success (RealAIGym) and a final state error below the tolerance."""
+    wall_time: float = math.nan
+    """Wall-clock time of the closed-loop simulation [s]."""
 
     def row(self) -> dict:
         s = self.scores
@@ -203,6 +316,13 @@ def run_study(
     if case_sets is not None:
         spec = spec.model_copy(update={"cases": case_sets})
     robot = load_robot(problem)
+    names = controllers or spec.controllers
+    if any(n in ONLINE_CONTROLLERS for n in names):
+        if not all(n in ONLINE_CONTROLLERS for n in names):
+            raise ProblemError(
+                f"verify.controllers: {ONLINE_CONTROLLERS} plan online; study them apart ({names})"
+            )
+        return _run_online_study(problem, robot, spec, names)
     planned = None
     if reference is None:
         planned = plan_for_study(problem)
@@ -214,10 +334,13 @@ def run_study(
             reference = planned.rewinding.trajectory
         else:
             reference = planned.trajectory
-    names = controllers or spec.controllers
     cases = cases_for(robot, spec, reference)
     duration = spec.duration or reference.duration + 5.0
-    x0 = reference.state(reference.t0)[0] if spec.reference == "rewinding" else _initial_state(problem, robot, reference)
+    x0 = (
+        reference.state(reference.t0)[0]
+        if spec.reference == "rewinding"
+        else _initial_state(problem, robot, reference)
+    )
     x_goal = _goal(problem, robot, reference)
     runs: list[Run] = []
     total = len(names) * len(cases)
@@ -225,18 +348,68 @@ def run_study(
     for name in names:
         controller = make_controller(name, robot, reference, spec)
         for case in cases:
+            started = time.perf_counter()
             result = simulate(
-                robot, controller, x0, duration, plant_dt=spec.plant_dt, control_dt=spec.control_dt,
-                perturbations=case.perturbations, seed=spec.seed,
+                robot,
+                controller,
+                x0,
+                duration,
+                plant_dt=spec.plant_dt,
+                control_dt=spec.control_dt,
+                perturbations=case.perturbations,
+                seed=spec.seed,
             )
+            wall = time.perf_counter() - started
             s = scores_of(result, robot, x_goal)
-            converged = result.ok and s.final_error < spec.success_tolerance and (s.success or s.swingup_time is None)
-            runs.append(Run(name, case.name, result, s, bool(converged)))
+            converged = (
+                result.ok and s.final_error < spec.success_tolerance and (s.success or s.swingup_time is None)
+            )
+            runs.append(Run(name, case.name, result, s, bool(converged), wall))
             if bar is not None:
                 bar.advance(bar.task_ids[0])
     if bar is not None:
         bar.stop()
     return Study(problem, robot, reference, runs, planned)
+
+
+ONLINE_CONTROLLERS = ("nmpc_ftsm",)
+"""Controllers that plan online toward the task's end point: no reference is planned first."""
+
+
+def _run_online_study(problem: Problem, robot: Robot, spec: VerifySpec, names: list[str]) -> Study:
+    """Every online controller in every case from task.initial; final_error is the end-point
+    distance [m] at the end, success that it is below ``verify.success_tolerance``."""
+    import dataclasses
+
+    from .tasks import build_ocp
+
+    task = build_ocp(problem, robot)
+    if task.end_effector is None:
+        raise ProblemError(f"verify.controllers: {names} need task.final.end_effector with fixed x and y [m]")
+    x0 = task.x0_guess.copy()
+    duration = spec.duration or 15.0
+    runs: list[Run] = []
+    for name in names:
+        controller = make_controller(name, robot, None, spec, target=task.end_effector)
+        for case in cases_for(robot, spec, None):
+            started = time.perf_counter()
+            result = simulate(
+                robot,
+                controller,
+                x0,
+                duration,
+                plant_dt=spec.plant_dt,
+                control_dt=spec.control_dt,
+                perturbations=case.perturbations,
+                seed=spec.seed,
+            )
+            wall = time.perf_counter() - started
+            end = robot.frame_placement_numeric(result.x[-1][: robot.nq], task.end_effector[0])[0][:2]
+            error = float(np.linalg.norm(end - task.end_effector[1]))
+            s = dataclasses.replace(scores_of(result, robot, None), final_error=error)
+            converged = bool(result.ok and error < spec.success_tolerance)
+            runs.append(Run(name, case.name, result, s, converged, wall))
+    return Study(problem, robot, None, runs, None)
 
 
 def _initial_state(problem: Problem, robot: Robot, reference: Trajectory) -> np.ndarray:

@@ -4,10 +4,13 @@ from .base import Controller, ControllerLog
 from .energy import EnergySwingUp
 from .feedforward import FeedforwardReplay, PDFeedforward, Zero
 from .lqr import LQR, TVLQR, equilibrium_input, linearization, lqr_gain
+from .nmpc import NMPC, NMPCSlidingMode, timing_summary
 from .pfl import CollocatedPFL, NonCollocatedPFL, SlidingModeTracker
 
 __all__ = [
     "LQR",
+    "NMPC",
+    "NMPCSlidingMode",
     "TVLQR",
     "CollocatedPFL",
     "Controller",
@@ -21,4 +24,5 @@ __all__ = [
     "equilibrium_input",
     "linearization",
     "lqr_gain",
+    "timing_summary",
 ]
