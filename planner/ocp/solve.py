@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -101,6 +102,12 @@ class Schedule:
         return cls([({}, 1.0)])
 
 
+REFINE_IPOPT_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-9, "bound_frac": 1e-9}
+"""IPOPT options of the re-solves of mesh refinement: the guess (the coarse solution) is already
+near the optimum, with controls on their bounds; the default barrier (mu_init 0.1) and bound push
+(1e-2) would first move it far away. The problem's own solver options take precedence."""
+
+
 class OCPSolver:
     """Builds (and caches) the NLP of an OCP on a mesh, and runs schedules on it."""
 
@@ -124,9 +131,10 @@ class OCPSolver:
         self.label = label
         self._cache: dict[tuple, tuple[Discretization, Solver, float]] = {}
 
-    def solver(self, fractions: np.ndarray) -> tuple[Discretization, Solver, float]:
-        """(discretization, solver, build time [s]); the build time is 0 when cached."""
-        key = tuple(np.round(np.asarray(fractions, dtype=float) / np.sum(fractions), 15))
+    def solver(self, fractions: np.ndarray, warm: bool = False) -> tuple[Discretization, Solver, float]:
+        """(discretization, solver, build time [s]); the build time is 0 when cached. ``warm``:
+        IPOPT set up for a guess that is already near the optimum (mesh refinement)."""
+        key = (*np.round(np.asarray(fractions, dtype=float) / np.sum(fractions), 15), warm)
         if key in self._cache:
             disc, solver, _ = self._cache[key]
             return disc, solver, 0.0
@@ -138,18 +146,29 @@ class OCPSolver:
             length_bounds=self.length_bounds,
             absolute_length_bounds=self.absolute_length_bounds,
         )
-        solver = Solver(disc, self.settings, self.label)
+        settings = self.settings
+        if warm and settings.name == "ipopt":
+            settings = dataclasses.replace(settings, options={**REFINE_IPOPT_OPTIONS, **settings.options})
+        solver = Solver(disc, settings, self.label)
         build = time.perf_counter() - t0
         self._cache[key] = (disc, solver, build)
         return disc, solver, build
 
-    def solve(self, guess: Guess | np.ndarray, fractions: np.ndarray, schedule: Schedule | None = None) -> OCPSolution:
+    def solve(
+        self,
+        guess: Guess | np.ndarray,
+        fractions: np.ndarray,
+        schedule: Schedule | None = None,
+        *,
+        warm: bool = False,
+    ) -> OCPSolution:
         """Run the schedule from the guess; returns the last solve (even if it failed).
 
-        A step that fails keeps the previous step's solution as the next warm start.
+        A step that fails keeps the previous step's solution as the next warm start. ``warm``:
+        the guess is a solution on a coarser mesh (see :data:`REFINE_IPOPT_OPTIONS`).
         """
         schedule = schedule or Schedule.single()
-        disc, solver, build = self.solver(fractions)
+        disc, solver, build = self.solver(fractions, warm)
         w = guess if isinstance(guess, np.ndarray) else disc.guess(guess.state, guess.control, guess.T)
         best = None
         steps: list[Step] = []
@@ -232,7 +251,9 @@ class OCPSolver:
             h = np.diff(solution.breaks)
             pieces = np.ones(len(h), dtype=int)
             over = errors > tolerance
-            pieces[over] = np.clip(np.ceil((errors[over] / tolerance) ** (1.0 / order) * 1.2), 2, 8).astype(int)
+            pieces[over] = np.clip(np.ceil((errors[over] / tolerance) ** (1.0 / order) * 1.2), 2, 8).astype(
+                int
+            )
             if pieces.sum() > max_intervals:
                 budget = max_intervals - len(h)
                 if budget <= 0:
@@ -242,12 +263,15 @@ class OCPSolver:
                 for k in ranked:
                     if errors[k] <= tolerance or budget <= 0:
                         break
-                    extra = min(int(np.clip(np.ceil((errors[k] / tolerance) ** (1.0 / order) * 1.2), 2, 8)) - 1, budget)
+                    extra = min(
+                        int(np.clip(np.ceil((errors[k] / tolerance) ** (1.0 / order) * 1.2), 2, 8)) - 1,
+                        budget,
+                    )
                     pieces[k] += extra
                     budget -= extra
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
             guess = solution.as_guess("refinement")
-            refined = self.solve(guess, fractions)
+            refined = self.solve(guess, fractions, warm=True)
             refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals".strip()
             if not refined.success:
                 steps += refined.steps
