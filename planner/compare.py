@@ -112,9 +112,11 @@ def run_tvlqr(
     frame: str = "tip",
     saturation: Mapping[str, float] | None = None,
     plant_dt: float = 2.5e-4,
+    max_step: float | None = 1e-3,
 ) -> tuple[MethodRow, SimulationResult]:
-    """An optimal plan tracked with TVLQR (no final LQR: see the module docstring) and its scores."""
-    controller = TVLQR(robot, trajectory, Q=Q, R=R, final_lqr=False)
+    """An optimal plan tracked with TVLQR (no final LQR: see the module docstring; gains on the
+    plan's grid refined to ``max_step`` [s]) and its scores."""
+    controller = TVLQR(robot, trajectory, Q=Q, R=R, final_lqr=False, max_step=max_step)
     result = simulate(
         robot,
         controller,

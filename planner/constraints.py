@@ -30,7 +30,9 @@ def momentum_function(robot: Robot) -> ca.Function:
         raise RobotError(f"robot '{robot.name}' has no passive joint; the motion-state constraint needs one")
     q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
     M = robot.casadi.mass_matrix(q)
-    return ca.Function("passive_momentum", [q, v], [ca.mtimes(M[robot.passive_v.tolist(), :], v)], ["q", "v"], ["p"])
+    return ca.Function(
+        "passive_momentum", [q, v], [ca.mtimes(M[robot.passive_v.tolist(), :], v)], ["q", "v"], ["p"]
+    )
 
 
 def velocity_constraint(robot: Robot, q0: np.ndarray, v0: np.ndarray) -> ca.Function:
@@ -71,7 +73,9 @@ def frobenius_function(robot: Robot) -> ca.Function:
     (omega ^ d omega)_ijk = w_i (d_j w_k - d_k w_j) + w_j (d_k w_i - d_i w_k) + w_k (d_i w_j - d_j w_i).
     For n = 3 this is, up to the factor m11, the determinant z(q2, q3) of book (4.36)-(4.37)."""
     if len(robot.passive_v) != 1:
-        raise RobotError(f"the integrability test is for one passive joint; '{robot.name}' has {len(robot.passive_v)}")
+        raise RobotError(
+            f"the integrability test is for one passive joint; '{robot.name}' has {len(robot.passive_v)}"
+        )
     q = ca.SX.sym("q", robot.nq)
     w = robot.casadi.mass_matrix(q)[int(robot.passive_v[0]), :].T
     dw = ca.jacobian(w, q)  # dw[i, j] = d_j w_i
@@ -88,7 +92,9 @@ def integrability(robot: Robot, samples: int = 200, seed: int = 0, tolerance: fl
     """The integrability test of book 4.1.1 on random configurations (an identity test: a
     polynomial-trigonometric expression that vanishes on 200 random points is zero)."""
     if len(robot.passive_v) != 1:
-        raise RobotError(f"the integrability test is for one passive joint; '{robot.name}' has {len(robot.passive_v)}")
+        raise RobotError(
+            f"the integrability test is for one passive joint; '{robot.name}' has {len(robot.passive_v)}"
+        )
     p = int(robot.passive_v[0])
     rng = np.random.default_rng(seed)
     qs = rng.uniform(-np.pi, np.pi, (samples, robot.nq))
@@ -96,7 +102,10 @@ def integrability(robot: Robot, samples: int = 200, seed: int = 0, tolerance: fl
     M = robot.casadi.mass_matrix(q)
     g = robot.casadi.gravity(q)
     dM = ca.Function("dM", [q], [ca.jacobian(ca.vec(M), q)[:, p], ca.jacobian(g[p], q)])
-    cyclic = all(np.max(np.abs(np.asarray(a))) < tolerance and np.max(np.abs(np.asarray(b))) < tolerance for a, b in (dM(x) for x in qs))
+    cyclic = all(
+        np.max(np.abs(np.asarray(a))) < tolerance and np.max(np.abs(np.asarray(b))) < tolerance
+        for a, b in (dM(x) for x in qs)
+    )
     frob = frobenius_function(robot)
     worst = 0.0
     for x in qs:
@@ -128,7 +137,9 @@ class AcrobotAngleConstraint:
         """Coefficients from the robot's own mass matrix: m11(0) = a1 + a2 + 2 a3, m22 = a2,
         m12(pi/2) = a2."""
         if robot.nq != 2 or list(robot.passive_v) != [0]:
-            raise RobotError(f"the closed-form angle constraint is for a planar Acrobot (joint 1 passive); got {robot!r}")
+            raise RobotError(
+                f"the closed-form angle constraint is for a planar Acrobot (joint 1 passive); got {robot!r}"
+            )
         M0 = robot.mass_matrix_numeric(np.zeros(2))
         Mpi = robot.mass_matrix_numeric(np.array([0.0, np.pi]))
         a2 = M0[1, 1]

@@ -3,8 +3,9 @@ description: >
   Book 4.2: the planar Acrobot (horizontal plane, joint 1 passive) from rest at q = [0, 0] to
   rest at the target of the integer enumeration (4.48)-(4.51) for the wanted angles
   [q1d, q2d] = [4.284 (the printed -4.284 is a sign error), 1.54] rad: n1 = -1, n2 = 2, so
-  q = [-1.99917, 14.10637] rad. Minimum time under the book's staged controller's own peak
-  torque |tau2| <= 2.883 N m (the book sets no limit). The final q1 is left free: from rest the
+  q = [-1.99917, 14.10637] rad. Minimum time under 90 % of the book's staged controller's own
+  peak torque 2.883 N m (the book sets no limit): |tau2| <= 2.595 N m, so that the TVLQR that
+  tracks the plan, saturated at the staged peak, has 10 % of torque left for feedback. The final q1 is left free: from rest the
   planar Acrobot's angle constraint (4.15) is holonomic, so q2(T) = 14.10637 rad fixes q1(T) =
   -1.99917 rad; constraining both would make the end conditions linearly dependent (no
   constraint qualification) and the NLP ill-posed.
@@ -12,7 +13,7 @@ source: book section 4.2, (4.61)-(4.63)
 robot:
   name: planar_acrobot
   joints:
-    joint2: {effort_limit: 2.883}
+    joint2: {effort_limit: 2.595}
 task:
   kind: rest_to_rest
   initial: {q: [0, 0], v: 0}

@@ -222,9 +222,10 @@ def _optimal_vs_staged(name, robot, stages, target, lam, saturation, Q, R):
 
 @pytest.mark.slow
 def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
-    """4.2: minimum time under the staged method's own peak torque (2.883 N m), tracked with
-    TVLQR under that saturation: within 1 mm at 1.89 s vs 11.11 s (ratio 0.170 < 1) at the same
-    peak torque; final error < 1e-3 m, M_p v below 1e-9. T* = 1.9102 s (1e-3)."""
+    """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.0134 s
+    (1e-3), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.883
+    N m): within 1 mm at 2.00 s vs 11.11 s (ratio 0.18 < 0.2) at a lower peak torque; final error
+    < 1e-3 m, M_p v below 1e-9."""
     c = AcrobotAngleConstraint.of(acrobot)
     t = acrobot_targets(c, 4.284, 1.54)
     target = end_point(acrobot, np.array([t.q1, t.q2]))
@@ -238,19 +239,20 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
         [1000, 1000, 100, 100],
         0.01,
     )
-    assert result.trajectory.duration == pytest.approx(1.9102, abs=1e-3)
+    assert result.trajectory.duration == pytest.approx(2.0134, abs=1e-3)
     assert result.trajectory.state(result.trajectory.tf)[0][0] == pytest.approx(BOOK_42_Q1, abs=1e-4)
     assert ours.time_to_target / staged.time_to_target < 0.2
-    assert ours.max_abs_u["joint2"] <= staged.max_abs_u["joint2"] + 1e-3
+    assert ours.max_abs_u["joint2"] <= staged.max_abs_u["joint2"]
     assert ours.final_error < 1e-3
     assert ours.momentum_drift < 1e-9
 
 
 @pytest.mark.slow
 def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets):
-    """4.3: minimum time under the staged method's peak torques (7.81, 1.90 N m), all active
-    joints at once, tracked with TVLQR under that saturation: within 1 mm of (1.7, -1.2) m in
-    about 2 s vs the staged method's ~13 s, final error < 1e-3 m, M_p v below 1e-9."""
+    """4.3: minimum time under 90 % of the staged method's peak torques (7.03, 1.71 N m), all
+    active joints at once: T* = 2.0305 s (2e-3). Tracked with TVLQR saturated at the staged peaks
+    (7.81, 1.90 N m): within 1 mm of (1.7, -1.2) m at 2.01 s vs the staged method's 17.78 s
+    (ratio 0.113 < 0.15) at lower peak torques; final error < 1e-3 m, M_p v below 1e-9."""
     stages = [{"joint2": paa_targets.targets["joint2"]}, {"joint3": paa_targets.targets["joint3"]}]
     result, staged, ours = _optimal_vs_staged(
         "book_4_3_planar_paa",
@@ -262,10 +264,11 @@ def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets)
         [1000, 1000, 1000, 100, 100, 100],
         0.01,
     )
-    assert result.trajectory.duration == pytest.approx(1.9821, abs=2e-3)
-    assert ours.time_to_target / staged.time_to_target < 0.3
+    assert result.trajectory.duration == pytest.approx(2.0305, abs=2e-3)
+    assert staged.time_to_target == pytest.approx(17.78, abs=0.05)
+    assert ours.time_to_target / staged.time_to_target < 0.15
     for joint in ("joint2", "joint3"):
-        assert ours.max_abs_u[joint] <= staged.max_abs_u[joint] + 0.01
+        assert ours.max_abs_u[joint] <= staged.max_abs_u[joint]
     assert ours.final_error < 1e-3
     assert ours.momentum_drift < 1e-9
     assert staged.final_error < 1e-3

@@ -46,10 +46,14 @@ def equilibrium_input(robot: Robot, q: np.ndarray) -> np.ndarray:
         InputError: q is not an equilibrium (a passive joint would need torque).
     """
     q = np.asarray(q, dtype=float)
-    need = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q) - robot.passive_torque_numeric(q, np.zeros(robot.nv))
+    need = pin.computeGeneralizedGravity(
+        robot.model, robot.model.createData(), q
+    ) - robot.passive_torque_numeric(q, np.zeros(robot.nv))
     u, *_ = np.linalg.lstsq(robot.B, need, rcond=None)
     if len(robot.passive_v) and np.max(np.abs((robot.B @ u - need)[robot.passive_v])) > 1e-9:
-        raise InputError(f"q = {q.tolist()} is not an equilibrium of '{robot.name}': its passive joints need torque")
+        raise InputError(
+            f"q = {q.tolist()} is not an equilibrium of '{robot.name}': its passive joints need torque"
+        )
     return u
 
 
@@ -69,8 +73,18 @@ def nearest_equilibrium(robot: Robot, x: np.ndarray) -> np.ndarray:
 
 
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous-time LQR: K = R^-1 B^T P with P from the algebraic Riccati equation."""
-    P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    """Continuous-time LQR: K = R^-1 B^T P with P from the algebraic Riccati equation.
+
+    Raises:
+        InputError: (A, B) is not stabilizable (e.g. a planar robot's cyclic passive joint).
+    """
+    try:
+        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        eig = np.linalg.eigvals(A)
+        raise InputError(
+            f"LQR: the linearization is not stabilizable (Riccati: {exc}); eigenvalues of A: {np.round(eig, 6).tolist()}"
+        ) from None
     return np.linalg.solve(R, B.T @ P), P
 
 
@@ -121,14 +135,24 @@ class TVLQR(Controller):
         P_k = Q h_k + A_k^T P_{k+1} (A_k - B_k K_k),    P_N = P of the final LQR (Qf default Q),
 
     so that it tends to the continuous-time TVLQR as the grid is refined. Then
-    u = u_ref(t) - K_k (x - x_ref(t)) on [t_k, t_{k+1}), and the final LQR after t_N (with
-    ``final_lqr=False``: the last gain about the final state, with the input that holds it).
+    u = u_ref(t) - K_k (x - x_ref(t)) on [t_k, t_{k+1}), and the final LQR after t_N. With
+    ``final_lqr=False``, or by default where the final equilibrium is not linearly stabilizable
+    (planar robots with a cyclic passive joint), the last gain holds the final state after t_N,
+    with the input that holds it at rest.
     """
 
     name = "tvlqr"
 
-    def __init__(self, robot: Robot, trajectory: Trajectory, Q=None, R=None, Qf=None, final_lqr: bool = True,
-                 max_step: float | None = None) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        trajectory: Trajectory,
+        Q=None,
+        R=None,
+        Qf=None,
+        final_lqr: bool | None = None,
+        max_step: float | None = None,
+    ) -> None:
         super().__init__()
         self.robot = robot
         self.trajectory = trajectory
@@ -138,7 +162,10 @@ class TVLQR(Controller):
         knots = np.asarray(trajectory.knots, dtype=float)
         if max_step is not None:  # refine a coarse grid
             pieces = np.maximum(1, np.ceil(np.diff(knots) / max_step)).astype(int)
-            knots = np.concatenate([np.linspace(a, b, n, endpoint=False) for a, b, n in zip(knots[:-1], knots[1:], pieces)] + [[knots[-1]]])
+            knots = np.concatenate(
+                [np.linspace(a, b, n, endpoint=False) for a, b, n in zip(knots[:-1], knots[1:], pieces)]
+                + [[knots[-1]]]
+            )
         self.knots = knots
         h = np.diff(knots)
         mid = knots[:-1] + 0.5 * h
@@ -149,12 +176,22 @@ class TVLQR(Controller):
         A_all = np.asarray(A_all).reshape(nx, N, nx).transpose(1, 0, 2)
         B_all = np.asarray(B_all).reshape(nx, N, nu).transpose(1, 0, 2)
         x_goal = nearest_equilibrium(robot, trajectory.state(trajectory.tf)[0])
-        self.final = LQR(robot, x_goal, self.Q if Qf is None else Qf, self.R) if final_lqr else None
+        self.final = None
+        if final_lqr is None or final_lqr:
+            try:
+                self.final = LQR(robot, x_goal, self.Q if Qf is None else Qf, self.R)
+            except InputError:
+                if final_lqr:  # asked for explicitly
+                    raise
         # without a final LQR the last gain holds the final state after the end; its feedforward
         # is the input that holds that state at rest (not the plan's last, maybe saturated, u)
         x_end = trajectory.state(trajectory.tf)[0]
         try:
-            self._u_hold = equilibrium_input(robot, x_end[: robot.nq]) if np.allclose(x_end[robot.nq :], 0, atol=1e-6) else None
+            self._u_hold = (
+                equilibrium_input(robot, x_end[: robot.nq])
+                if np.allclose(x_end[robot.nq :], 0, atol=1e-6)
+                else None
+            )
         except InputError:
             self._u_hold = None
         P = self.final.P if self.final is not None else _matrix(self.Q if Qf is None else Qf, nx, "Qf")
@@ -194,4 +231,11 @@ def parse_matrix(value, n: int, name: str) -> np.ndarray:
     return _matrix(value, n, name)
 
 
-__all__: Sequence[str] = ["LQR", "TVLQR", "equilibrium_input", "linearization", "lqr_gain", "rk4_step_linearization"]
+__all__: Sequence[str] = [
+    "LQR",
+    "TVLQR",
+    "equilibrium_input",
+    "linearization",
+    "lqr_gain",
+    "rk4_step_linearization",
+]

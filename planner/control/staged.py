@@ -46,7 +46,9 @@ class StagedLyapunov(Controller):
         for stage in stages:
             for joint in stage:
                 if joint not in robot.actuated:
-                    raise InputError(f"stage target for '{joint}': not an actuated joint of '{robot.name}' ({robot.actuated})")
+                    raise InputError(
+                        f"stage target for '{joint}': not an actuated joint of '{robot.name}' ({robot.actuated})"
+                    )
         self.robot = robot
         self.stages = [dict(s) for s in stages]
         self.K = np.broadcast_to(np.asarray(K, dtype=float), (robot.nu,))
@@ -72,7 +74,9 @@ class StagedLyapunov(Controller):
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         robot, p, a = self.robot, self.p, self.a
         q, v = x[: robot.nq], x[robot.nq :]
-        done = np.all(np.abs(q[a] - self.targets) <= self.tolerance) and np.all(np.abs(v[a]) <= self.tolerance)
+        done = np.all(np.abs(q[a] - self.targets) <= self.tolerance) and np.all(
+            np.abs(v[a]) <= self.tolerance
+        )
         if done and self.stage + 1 < len(self.stages):
             self.stage += 1
             self.switch_times.append(t)
