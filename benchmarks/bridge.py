@@ -23,7 +23,6 @@ import statistics
 import tempfile
 import time
 
-import numpy as np
 import pinocchio as pin
 
 ROBOTS = [

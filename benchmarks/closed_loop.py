@@ -59,7 +59,9 @@ def main() -> None:
     t_ctrl = median_time(lambda: [controller(t, x0) for t in times], args.repeat) / n
     steps = 10000
     rest = total / steps - t_plant - t_ctrl
-    print("| run | total [s] | real-time factor | plant [us/step] | controller [us/call] | rest of loop [us/step] |")
+    print(
+        "| run | total [s] | real-time factor | plant [us/step] | controller [us/call] | rest of loop [us/step] |"
+    )
     print("|---|---|---|---|---|---|")
     print(
         f"| 10 s TVLQR at 1 kHz, Spong Acrobot | {total:.3f} | {10.0 / total:.1f}x | {t_plant * 1e6:.1f} | "

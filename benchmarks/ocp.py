@@ -55,7 +55,11 @@ def main() -> None:
         for N in SIZES:
             builds, solves = [], []
             for _ in range(args.repeat):
-                solver = OCPSolver(task.ocp, make_transcription("radau", 3), SolverSettings(s.name, s.max_iterations, s.tolerance))
+                solver = OCPSolver(
+                    task.ocp,
+                    make_transcription("radau", 3),
+                    SolverSettings(s.name, s.max_iterations, s.tolerance),
+                )
                 solution = solver.solve(guess, uniform_fractions(N), schedule)
                 builds.append(solution.build_time_s)
                 solves.append(solution.solve_time_s)
@@ -74,7 +78,17 @@ def main() -> None:
                     f"{(solve / N) / base:.2f}",
                 ]
             )
-    header = ["problem", "N", "build [s]", "solve [s]", "iterations", "converged", "T* [s]", "build + solve [s]", "solve/N vs N=40"]
+    header = [
+        "problem",
+        "N",
+        "build [s]",
+        "solve [s]",
+        "iterations",
+        "converged",
+        "T* [s]",
+        "build + solve [s]",
+        "solve/N vs N=40",
+    ]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for row in rows:

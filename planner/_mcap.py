@@ -43,7 +43,9 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
     def fill(f) -> None:
         writer = Writer(f)
         writer.start(profile="", library="planner")
-        js = writer.register_schema("planner.JointState", "jsonschema", json.dumps(JOINT_STATE_SCHEMA).encode())
+        js = writer.register_schema(
+            "planner.JointState", "jsonschema", json.dumps(JOINT_STATE_SCHEMA).encode()
+        )
         ts = writer.register_schema("planner.JointTorques", "jsonschema", json.dumps(TORQUE_SCHEMA).encode())
         joint_channel = writer.register_channel("/joint_states", "json", js)
         torque_channel = writer.register_channel("/torques", "json", ts)
@@ -63,8 +65,16 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
                 "actuated": trajectory.actuated,
                 "u": s.u[i].tolist(),
             }
-            writer.add_message(joint_channel, log_time=stamp, publish_time=stamp, sequence=i, data=json.dumps(joint).encode())
-            writer.add_message(torque_channel, log_time=stamp, publish_time=stamp, sequence=i, data=json.dumps(torque).encode())
+            writer.add_message(
+                joint_channel, log_time=stamp, publish_time=stamp, sequence=i, data=json.dumps(joint).encode()
+            )
+            writer.add_message(
+                torque_channel,
+                log_time=stamp,
+                publish_time=stamp,
+                sequence=i,
+                data=json.dumps(torque).encode(),
+            )
         for name, record in metadata.items():
             writer.add_metadata(name, {str(k): str(v) for k, v in record.items()})
         writer.finish()

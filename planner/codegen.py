@@ -46,12 +46,14 @@ def compile_function(function: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS
     """
     cc = compiler()
     if cc is None:
-        warnings.warn("no C compiler found: using the interpreted CasADi function", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            "no C compiler found: using the interpreted CasADi function", RuntimeWarning, stacklevel=2
+        )
         return function
     name = function.name()
-    key = hashlib.sha256(
-        "\0".join([function.serialize(), cc, *flags, ca.__version__]).encode()
-    ).hexdigest()[:32]
+    key = hashlib.sha256("\0".join([function.serialize(), cc, *flags, ca.__version__]).encode()).hexdigest()[
+        :32
+    ]
     directory = cache_dir().parent / "codegen" / key
     library = directory / f"lib{name}.so"
     if not library.is_file():

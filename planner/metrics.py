@@ -62,7 +62,9 @@ class Scores:
         return asdict(self)
 
 
-def swingup_time(robot: Robot, t: np.ndarray, x: np.ndarray, frame: str = "tip", height: float = 0.9) -> float | None:
+def swingup_time(
+    robot: Robot, t: np.ndarray, x: np.ndarray, frame: str = "tip", height: float = 0.9
+) -> float | None:
     """First time after which the frame stays above ``height`` times its upright height, or None
     (never, or the robot moves in a horizontal plane)."""
     fid = robot.frame_index(frame)
@@ -104,7 +106,11 @@ def scores(
     tolerance: float = 1e-2,
 ) -> Scores:
     """Scores of a run (rows of x and u at the times t; u holds the actuated joints' torques)."""
-    t, x, u = np.asarray(t, dtype=float), np.asarray(x, dtype=float), np.atleast_2d(np.asarray(u, dtype=float))
+    t, x, u = (
+        np.asarray(t, dtype=float),
+        np.asarray(x, dtype=float),
+        np.atleast_2d(np.asarray(u, dtype=float)),
+    )
     if u.shape[0] != len(t):
         u = u.T
     nq = robot.nq

@@ -36,7 +36,9 @@ def write_outputs(result, directory: str | Path) -> dict[str, Path]:
             written["mcap"] = traj.to_mcap(directory / "trajectory.mcap", times, metadata)
         if spec.rewinding and result.rewinding is not None:
             rw = result.rewinding.trajectory
-            written["rewinding_csv"] = rw.to_csv(directory / "rewinding.csv", rw.uniform_times(spec.sample_period))
+            written["rewinding_csv"] = rw.to_csv(
+                directory / "rewinding.csv", rw.uniform_times(spec.sample_period)
+            )
         if spec.plots:
             from .plot import plot_trajectory
 
@@ -64,7 +66,14 @@ def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
         "mcap": traj.to_mcap(
             directory / "closed_loop.mcap",
             result.t,
-            {"run": {"controller": run.controller, "case": run.case, "status": result.status, "seed": str(result.seed)}},
+            {
+                "run": {
+                    "controller": run.controller,
+                    "case": run.case,
+                    "status": result.status,
+                    "seed": str(result.seed),
+                }
+            },
         ),
     }
     rows = result.controller_log
@@ -82,7 +91,14 @@ def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
 
     for path in plot_trajectory(traj, robot, directory):
         written[path.stem] = path
-    summary = {"controller": run.controller, "case": run.case, "status": result.status, "message": result.message,
-               "success": run.converged, "seed": result.seed, "scores": run.scores.as_dict()}
+    summary = {
+        "controller": run.controller,
+        "case": run.case,
+        "status": result.status,
+        "message": result.message,
+        "success": run.converged,
+        "seed": result.seed,
+        "scores": run.scores.as_dict(),
+    }
     written["scores"] = write_atomic(directory / "scores.json", json_dumps(summary) + "\n")
     return written

@@ -36,7 +36,9 @@ def _series(ax, t, values, names, ylabel, others=()):
     ax.legend(fontsize=8)
 
 
-def plot_trajectory(trajectory, robot, directory: str | Path, dt: float = 0.005, compare: Sequence = ()) -> list[Path]:
+def plot_trajectory(
+    trajectory, robot, directory: str | Path, dt: float = 0.005, compare: Sequence = ()
+) -> list[Path]:
     """Write angles.png, velocities.png, torques.png, energy.png and strobe.png.
 
     ``compare`` holds (label, trajectory) pairs drawn dashed (e.g. the rewinding baseline).
@@ -47,7 +49,14 @@ def plot_trajectory(trajectory, robot, directory: str | Path, dt: float = 0.005,
     paths = []
     for name, attr, ylabel in (("angles", "q", "q [rad]"), ("velocities", "v", "v [rad/s]")):
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        _series(ax, s.t, getattr(s, attr), trajectory.joint_names, ylabel, [(lbl, (o.t, getattr(o, attr))) for lbl, o in others])
+        _series(
+            ax,
+            s.t,
+            getattr(s, attr),
+            trajectory.joint_names,
+            ylabel,
+            [(lbl, (o.t, getattr(o, attr))) for lbl, o in others],
+        )
         paths.append(_save(fig, directory / f"{name}.png"))
     fig, ax = plt.subplots(figsize=(7, 3.5))
     _series(ax, s.t, s.u, trajectory.actuated, "u [N m]", [(lbl, (o.t, o.u)) for lbl, o in others])

@@ -298,7 +298,9 @@ class Robot:
     def theta(self) -> np.ndarray:
         """Nominal inertial parameters: for every body, Pinocchio's 10 dynamic parameters
         (m [kg], m c [kg m], I about the joint frame: xx, xy, yy, xz, yz, zz [kg m^2])."""
-        return np.concatenate([self.model.inertias[i].toDynamicParameters() for i in range(1, self.model.njoints)])
+        return np.concatenate(
+            [self.model.inertias[i].toDynamicParameters() for i in range(1, self.model.njoints)]
+        )
 
     def _dof_of_joint(self) -> dict[str, list[int]]:
         out = {}
@@ -322,9 +324,7 @@ class Robot:
                 reference_q=reference,
             )
             if info["joint_names"] != self.joint_names:
-                raise RobotError(
-                    f"bridge model joints {info['joint_names']} differ from {self.joint_names}"
-                )
+                raise RobotError(f"bridge model joints {info['joint_names']} differ from {self.joint_names}")
             self._bridge_info = info
             self._casadi = _bridge.function_set(info)
         return self._casadi
@@ -352,7 +352,9 @@ class Robot:
             q, v = x[: self.nq], x[self.nq :]
             tau = ca.mtimes(ca.DM(self.B), u) + self.passive_torque(q, v)
             ddq = self.casadi.forward_dynamics(q, v, tau)
-            self._dynamics = ca.Function("state_derivative", [x, u], [ca.vertcat(v, ddq)], ["x", "u"], ["xdot"])
+            self._dynamics = ca.Function(
+                "state_derivative", [x, u], [ca.vertcat(v, ddq)], ["x", "u"], ["xdot"]
+            )
         return self._dynamics
 
     def state_derivative(self, x, u):
@@ -380,7 +382,11 @@ class Robot:
 
     def passive_torque_numeric(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Numeric :meth:`passive_torque` [N m]."""
-        return -self._stiffness * (q - self._rest) - self._damping * v - self._friction * np.tanh(self._sharpness * v)
+        return (
+            -self._stiffness * (q - self._rest)
+            - self._damping * v
+            - self._friction * np.tanh(self._sharpness * v)
+        )
 
     def forward_dynamics_numeric(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """ddq [rad/s^2] from ``pin.aba`` with tau = B u + tau_passive(q, v)."""
@@ -400,7 +406,11 @@ class Robot:
         """Total mechanical energy [J]: kinetic + gravitational + spring (numeric)."""
         kinetic = pin.computeKineticEnergy(self.model, self._data, q, v)
         gravitational = pin.computePotentialEnergy(self.model, self._data, q)
-        spring = 0.5 * float(np.sum(self._stiffness * (np.asarray(q)[: self.nv] - self._rest) ** 2)) if self.nq == self.nv else 0.0
+        spring = (
+            0.5 * float(np.sum(self._stiffness * (np.asarray(q)[: self.nv] - self._rest) ** 2))
+            if self.nq == self.nv
+            else 0.0
+        )
         return float(kinetic + gravitational + spring)
 
     def passive_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -420,7 +430,9 @@ class Robot:
         placement = self._data.oMf[fid]
         return placement.translation.copy(), placement.rotation.copy()
 
-    def random_state(self, rng: np.random.Generator, velocity_scale: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    def random_state(
+        self, rng: np.random.Generator, velocity_scale: float = 2.0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """A random (q, v): q uniform within finite, non-degenerate position limits and in
         [-pi, pi] elsewhere (continuous joints through ``pin.randomConfiguration``)."""
         lo = self.model.lowerPositionLimit.copy()
@@ -457,12 +469,16 @@ def _apply_joint_options(
             try:
                 v = float(v)
             except (TypeError, ValueError):
-                raise RobotError(f"{option} of joint '{joint}': expected a number [{_UNITS[option]}], got {v!r}") from None
+                raise RobotError(
+                    f"{option} of joint '{joint}': expected a number [{_UNITS[option]}], got {v!r}"
+                ) from None
             if math.isnan(v) or (option in _NONNEGATIVE and v < 0) or (option in _POSITIVE and v <= 0):
                 bound = ">= 0" if option in _NONNEGATIVE else "> 0"
                 raise RobotError(f"{option} of joint '{joint}' must be {bound} [{_UNITS[option]}], got {v}")
             jm = model.joints[model.getJointId(joint)]
             if jm.nv != 1 and v != getattr(JointProperties(), option):
-                raise RobotError(f"{option} of joint '{joint}': only one-degree-of-freedom joints take joint options")
+                raise RobotError(
+                    f"{option} of joint '{joint}': only one-degree-of-freedom joints take joint options"
+                )
             joints[joint] = replace(joints[joint], **{option: v})
     return joints

@@ -15,7 +15,12 @@ import pytest
 from planner import robots
 from planner.robots.check import random_states
 
-ROBOTS = [*robots.BUILTIN, "example-robot-data:double_pendulum", "example-robot-data:ur5", "example-robot-data:panda"]
+ROBOTS = [
+    *robots.BUILTIN,
+    "example-robot-data:double_pendulum",
+    "example-robot-data:ur5",
+    "example-robot-data:panda",
+]
 N_STATES = 200
 RTOL = 1e-9
 
@@ -161,9 +166,13 @@ def test_invalid_urdf_reaching_the_extension_raises_robot_error():
     from planner.errors import RobotError
 
     with pytest.raises(RobotError, match="URDF"):
-        _bridge.generate("<robot name='x'><joint name='j' type='revolute'/></robot>", gravity=[0, 0, -9.81], armature=[])
+        _bridge.generate(
+            "<robot name='x'><joint name='j' type='revolute'/></robot>", gravity=[0, 0, -9.81], armature=[]
+        )
     robot = robots.load("spong_acrobot")
     with pytest.raises(RobotError, match="armature"):
         _bridge.generate(robot.urdf_xml, gravity=[0, 0, -9.81], armature=[0.0])
     with pytest.raises(RobotError, match="unknown joint to lock: nope"):
-        _bridge.generate(robot.urdf_xml, gravity=[0, 0, -9.81], armature=[0.0], locked_joints=["nope"], reference_q=[0, 0])
+        _bridge.generate(
+            robot.urdf_xml, gravity=[0, 0, -9.81], armature=[0.0], locked_joints=["nope"], reference_q=[0, 0]
+        )

@@ -14,10 +14,19 @@ TINY = {
     "task": {"kind": "rest_to_rest", "initial": {"q": [0, 0]}, "final": {"q": ["pi/4", 0]}},
     "objective": "effort",
     "horizon": {"T": 2.0},
-    "transcription": {"method": "radau", "degree": 5, "intervals": 40, "mesh_refinement": {"tolerance": 5e-7}},
+    "transcription": {
+        "method": "radau",
+        "degree": 5,
+        "intervals": 40,
+        "mesh_refinement": {"tolerance": 5e-7},
+    },
     "initial_guess": {"type": "linear"},
-    "verify": {"controllers": ["tvlqr", "collocated_pfl"], "cases": ["nominal", "delays"], "duration": 3.0,
-               "tvlqr": {"Q": [10, 10, 1, 1], "R": 0.1}},
+    "verify": {
+        "controllers": ["tvlqr", "collocated_pfl"],
+        "cases": ["nominal", "delays"],
+        "duration": 3.0,
+        "tvlqr": {"Q": [10, 10, 1, 1], "R": 0.1},
+    },
 }
 
 
@@ -41,7 +50,14 @@ def test_simulate_writes_closed_loop_outputs(tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(["simulate", str(path), "--controller", "tvlqr", "--out", str(out)]) == 0
     capsys.readouterr()
-    for name in ("closed_loop.csv", "closed_loop.mcap", "controller_log.csv", "scores.json", "angles.png", "strobe.png"):
+    for name in (
+        "closed_loop.csv",
+        "closed_loop.mcap",
+        "controller_log.csv",
+        "scores.json",
+        "angles.png",
+        "strobe.png",
+    ):
         assert (out / name).is_file(), name
     scores = json.loads((out / "scores.json").read_text())
     assert scores["success"] and scores["scores"]["final_error"] < 1e-2

@@ -46,14 +46,18 @@ def test_compiled_plant_equals_the_python_plant():
         q, v = robot.random_state(rng)
         x, u = np.concatenate([q, v]), rng.uniform(-1, 1, 2)
         np.testing.assert_allclose(np.asarray(plant.compiled().xdot(x, u)), plant.xdot(x, u), atol=1e-12)
-        np.testing.assert_allclose(np.asarray(plant.compiled().step(x, u, np.zeros(3), 1e-3)), plant.rk4_step(x, u, 1e-3), atol=1e-12)
+        np.testing.assert_allclose(
+            np.asarray(plant.compiled().step(x, u, np.zeros(3), 1e-3)), plant.rk4_step(x, u, 1e-3), atol=1e-12
+        )
 
 
 def test_simulation_is_deterministic_for_a_seed():
     robot = robots.load("spong_acrobot")
     noise = Perturbations(measurement_noise=MeasurementNoise("gaussian", q=0.01, v=0.05))
     ctrl = LQR(robot, np.zeros(4), Q=1.0, R=0.5)
-    runs = [simulate(robot, ctrl, np.array([0.05, 0, 0, 0]), 2.0, perturbations=noise, seed=s) for s in (3, 3, 4)]
+    runs = [
+        simulate(robot, ctrl, np.array([0.05, 0, 0, 0]), 2.0, perturbations=noise, seed=s) for s in (3, 3, 4)
+    ]
     np.testing.assert_array_equal(runs[0].x, runs[1].x)
     assert not np.array_equal(runs[0].x, runs[2].x)
 
@@ -89,11 +93,18 @@ def test_plant_only_effects():
     delayed = simulate(robot, Ramp(), x0, 1.0, control_dt=0.01, perturbations=Perturbations(delay=3))
     np.testing.assert_allclose(delayed.applied[330], base.applied[300])
     assert np.max(np.abs(base.applied)) == pytest.approx(1.0)  # saturated at the effort limit
-    heavy = simulate(robot, Zero(1), np.array([1.0, 0, 0, 0]), 1.0,
-                     perturbations=Perturbations(bodies={"joint2": BodyScaling(mass=1.2)}))
+    heavy = simulate(
+        robot,
+        Zero(1),
+        np.array([1.0, 0, 0, 0]),
+        1.0,
+        perturbations=Perturbations(bodies={"joint2": BodyScaling(mass=1.2)}),
+    )
     nominal = simulate(robot, Zero(1), np.array([1.0, 0, 0, 0]), 1.0)
     assert np.max(np.abs(heavy.x - nominal.x)) > 1e-2
-    kicked = simulate(robot, Zero(1), x0, 1.0, perturbations=Perturbations(impulses=(Impulse(0.2, (1.0, 0.0), 0.05),)))
+    kicked = simulate(
+        robot, Zero(1), x0, 1.0, perturbations=Perturbations(impulses=(Impulse(0.2, (1.0, 0.0), 0.05),))
+    )
     assert np.max(np.abs(kicked.x[:, 0] - np.pi)) > 1e-3 and np.max(np.abs(nominal.x[:, 0] - 1.0)) > 0
 
 
@@ -127,8 +138,17 @@ def test_tvlqr_at_rest_tends_to_the_lqr_gain():
     for n in (2001, 20001):
         t = np.linspace(0, 2, n)
         zeros = np.zeros((n, 2))
-        traj = Trajectory.from_samples(t, zeros, zeros, zeros, np.zeros((n, 1)), joint_names=robot.joint_names,
-                                       actuated=robot.actuated, B=robot.B, control_hold=True)
+        traj = Trajectory.from_samples(
+            t,
+            zeros,
+            zeros,
+            zeros,
+            np.zeros((n, 1)),
+            joint_names=robot.joint_names,
+            actuated=robot.actuated,
+            B=robot.B,
+            control_hold=True,
+        )
         tv = TVLQR(robot, traj, Q=1.0, R=0.5)
         gaps.append(np.max(np.abs(tv.gain(0.0) - tv.final.K) / np.abs(tv.final.K)))
     assert gaps[1] < 1e-3
@@ -205,7 +225,9 @@ def test_ackermann_places_the_book_poles(rewound):
     robot, rw = rewound
     pp = PolePlacement(robot, rw.trajectory)
     A, B = (np.asarray(m) for m in linearization(robot)(pp.hold, pp.u_hold))
-    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ pp.K_hold).real), [-15, -10, -8, -5.5], atol=1e-6)
+    np.testing.assert_allclose(
+        np.sort(np.linalg.eigvals(A - B @ pp.K_hold).real), [-15, -10, -8, -5.5], atol=1e-6
+    )
     K = ackermann(A, B, [-1, -2, -3, -4])
     np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ K).real), [-4, -3, -2, -1], atol=1e-8)
 
@@ -234,7 +256,9 @@ def test_book_3_2_perturbed_case_does_not_reproduce(rewound):
     scaled = {"joint1": BodyScaling(mass=1.1, inertia=1.1), "joint2": BodyScaling(mass=0.9, inertia=0.9)}
     friction = {"joint1": 0.0002, "joint2": 0.002}
     params = Perturbations(bodies=scaled, extra_damping=friction)
-    book = Perturbations(bodies=scaled, extra_damping=friction, measurement_noise=MeasurementNoise("uniform", 0.1, 0.3))
+    book = Perturbations(
+        bodies=scaled, extra_damping=friction, measurement_noise=MeasurementNoise("uniform", 0.1, 0.3)
+    )
 
     def final(ctrl, pert):
         return np.linalg.norm(wrap_angles(simulate(robot, ctrl, x0, T, perturbations=pert).x[-1], 2))
@@ -275,8 +299,17 @@ def test_pd_and_replay_interfaces():
     robot = robots.load("spong_acrobot")
     t = np.linspace(0, 1, 11)
     z = np.zeros((11, 2))
-    traj = Trajectory.from_samples(t, z, z, z, np.ones((11, 1)), joint_names=robot.joint_names,
-                                   actuated=robot.actuated, B=robot.B, control_hold=True)
+    traj = Trajectory.from_samples(
+        t,
+        z,
+        z,
+        z,
+        np.ones((11, 1)),
+        joint_names=robot.joint_names,
+        actuated=robot.actuated,
+        B=robot.B,
+        control_hold=True,
+    )
     ff = FeedforwardReplay(traj)
     assert ff(0.5, np.zeros(4))[0] == pytest.approx(1.0)
     pd = PDFeedforward(traj, robot.actuated_v, kp=2.0, kd=0.0)

@@ -82,7 +82,9 @@ def test_weight_continuation_reuses_one_solver():
     """A schedule of effort weights runs on one NLP (weights are parameters): one build."""
     ocp = double_integrator(T=None, u_max=1.0)
     solver = OCPSolver(ocp, make_transcription("radau", 3), SolverSettings())
-    sol = solver.solve(linear([0, 0], [1, 0], 3.0, 1), uniform_fractions(40), Schedule([({"effort": 1.0}, 1.0), ({}, 1.0)]))
+    sol = solver.solve(
+        linear([0, 0], [1, 0], 3.0, 1), uniform_fractions(40), Schedule([({"effort": 1.0}, 1.0), ({}, 1.0)])
+    )
     assert [s.build_time_s > 0 for s in sol.steps] == [True, False]
     assert sol.steps[0].T > sol.steps[1].T  # the effort weight slows the first solve down
     assert sol.T == pytest.approx(2.0, abs=1e-6)
@@ -91,7 +93,9 @@ def test_weight_continuation_reuses_one_solver():
 def test_torque_scale_continuation():
     ocp = double_integrator(T=None, u_max=1.0)
     solver = OCPSolver(ocp, make_transcription("hermite_simpson"), SolverSettings())
-    sol = solver.solve(linear([0, 0], [1, 0], 3.0, 1), uniform_fractions(40), Schedule([({}, 4.0), ({}, 1.0)]))
+    sol = solver.solve(
+        linear([0, 0], [1, 0], 3.0, 1), uniform_fractions(40), Schedule([({}, 4.0), ({}, 1.0)])
+    )
     assert sol.steps[0].T == pytest.approx(1.0, abs=1e-6)  # |u| <= 4: T* = 2 / sqrt(4)
     assert sol.T == pytest.approx(2.0, abs=1e-6)
 
@@ -100,7 +104,11 @@ def test_torque_scale_continuation():
 def test_other_nlp_solvers_by_name(name):
     """The same fixed-time problem with CasADi's fatrop and sqpmethod (qrqp) solvers."""
     ocp = double_integrator(T=1.0)
-    solver = OCPSolver(ocp, make_transcription("multiple_shooting", rk4_steps=2), SolverSettings(name=name, max_iterations=200))
+    solver = OCPSolver(
+        ocp,
+        make_transcription("multiple_shooting", rk4_steps=2),
+        SolverSettings(name=name, max_iterations=200),
+    )
     sol = solver.solve(linear([0, 0], [1, 0], 1.0, 1), uniform_fractions(20))
     assert sol.success, sol.result.status
     assert sol.cost == pytest.approx(12.0 * 20**2 / (20**2 - 1), rel=1e-6)
@@ -113,10 +121,21 @@ def test_mesh_refinement_reaches_its_tolerance():
     f = ca.Function("f", [x, u], [ca.vertcat(x[1], -9.81 * ca.sin(x[0]) + u)])
     residual = ca.Function("r", [x, xd, u], [xd[1] - (-9.81 * ca.sin(x[0]) + u)])
     ocp = OCP(
-        dynamics=f, x_lower=-np.inf, x_upper=np.inf, u_lower=-15, u_upper=15,
-        x0_lower=[0, 0], x0_upper=[0, 0], xT_lower=[np.pi, 0], xT_upper=[np.pi, 0],
+        dynamics=f,
+        x_lower=-np.inf,
+        x_upper=np.inf,
+        u_lower=-15,
+        u_upper=15,
+        x0_lower=[0, 0],
+        x0_upper=[0, 0],
+        xT_lower=[np.pi, 0],
+        xT_upper=[np.pi, 0],
         running_costs={"effort": ca.Function("L", [x, u], [ca.sumsqr(u)])},
-        weights={"time": 1.0, "effort": 1e-3}, T=None, T_bounds=(0.2, 10), T_guess=2, residual=residual,
+        weights={"time": 1.0, "effort": 1e-3},
+        T=None,
+        T_bounds=(0.2, 10),
+        T_guess=2,
+        residual=residual,
     )
     solver = OCPSolver(ocp, make_transcription("radau", 3), SolverSettings())
     sol = solver.solve(linear([0, 0], [np.pi, 0], 2.0, 1), uniform_fractions(20))

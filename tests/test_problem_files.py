@@ -66,7 +66,8 @@ def test_schema_has_a_unit_in_every_field_description(capsys):
         f"{model}.{key}"
         for model, definition in [("Problem", doc), *doc["$defs"].items()]
         for key, sub in definition.get("properties", {}).items()
-        if "$ref" not in json.dumps(sub) and not ("[" in sub.get("description", "") and "]" in sub.get("description", ""))
+        if "$ref" not in json.dumps(sub)
+        and not ("[" in sub.get("description", "") and "]" in sub.get("description", ""))
     ]
     assert not missing, f"fields without a [unit] in their description: {missing}"
 
@@ -87,7 +88,10 @@ def test_expressions():
         (lambda d: d["robot"].update(actuated=["elbow"]), "robot.actuated"),
         (lambda d: d["robot"].update(joints={"elbow": {"damping": 0.1}}), "robot.joints.elbow"),
         (lambda d: d["robot"].update(joints={"joint1": {"damping": -0.1}}), "robot.joints.joint1.damping"),
-        (lambda d: d["robot"].update(joints={"joint2": {"effort_limit": -8}}), "robot.joints.joint2.effort_limit"),
+        (
+            lambda d: d["robot"].update(joints={"joint2": {"effort_limit": -8}}),
+            "robot.joints.joint2.effort_limit",
+        ),
         (lambda d: d.update(horizon={"T": "free", "min": 5, "max": 1}), "horizon"),
         (lambda d: d.update(horizon={"T": -1}), "horizon"),
         (lambda d: d.update(transcription={"intervals": "many"}), "transcription.intervals"),
@@ -100,7 +104,10 @@ def test_expressions():
         (lambda d: d.update(objective="fastest"), "objective"),
         (lambda d: d.update(objective={"time": -1}), "objective.time"),
         (lambda d: d.update(solver={"name": "snopt"}), "solver.name"),
-        (lambda d: d["task"]["final"].update(end_effector={"frame": "hand", "position": [0, 0, 1]}), "task.final.end_effector.frame"),
+        (
+            lambda d: d["task"]["final"].update(end_effector={"frame": "hand", "position": [0, 0, 1]}),
+            "task.final.end_effector.frame",
+        ),
         (lambda d: d.pop("robot"), "robot"),
     ],
 )
@@ -136,17 +143,38 @@ def test_missing_problem_file(capsys):
 
 def _scalar():
     return st.one_of(
-        st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_nan=True, allow_infinity=True),
-        st.text(max_size=12), st.lists(st.integers(), max_size=3),
+        st.none(),
+        st.booleans(),
+        st.integers(-(10**6), 10**6),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.text(max_size=12),
+        st.lists(st.integers(), max_size=3),
     )
 
 
 PATHS = [
-    ("name",), ("robot",), ("robot", "name"), ("robot", "gravity"), ("robot", "actuated"), ("robot", "joints"),
-    ("task",), ("task", "kind"), ("task", "initial"), ("task", "initial", "q"), ("task", "final", "v"),
-    ("objective",), ("horizon",), ("horizon", "T"), ("horizon", "min"), ("transcription", "intervals"),
-    ("transcription", "degree"), ("initial_guess", "type"), ("solver", "name"), ("outputs", "sample_period"),
-    ("unknown_key",), ("task", "final", "end_effector"),
+    ("name",),
+    ("robot",),
+    ("robot", "name"),
+    ("robot", "gravity"),
+    ("robot", "actuated"),
+    ("robot", "joints"),
+    ("task",),
+    ("task", "kind"),
+    ("task", "initial"),
+    ("task", "initial", "q"),
+    ("task", "final", "v"),
+    ("objective",),
+    ("horizon",),
+    ("horizon", "T"),
+    ("horizon", "min"),
+    ("transcription", "intervals"),
+    ("transcription", "degree"),
+    ("initial_guess", "type"),
+    ("solver", "name"),
+    ("outputs", "sample_period"),
+    ("unknown_key",),
+    ("task", "final", "end_effector"),
 ]
 
 
@@ -194,7 +222,9 @@ def test_cli_subprocess_prints_one_line_and_no_traceback(tmp_path):
     data["horizon"] = {"T": "free", "min": 3, "max": 1}
     path = write(tmp_path, data)
     exe = Path(sys.executable).with_name("planner")
-    proc = subprocess.run([str(exe), "solve", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(exe), "solve", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert "field 'horizon'" in proc.stderr

@@ -78,9 +78,13 @@ def test_unactuated_undamped_robot_conserves_energy(name):
     zero = np.zeros(robot.nu)
 
     def f(_t, x):
-        return np.concatenate([x[robot.nq :], robot.forward_dynamics_numeric(x[: robot.nq], x[robot.nq :], zero)])
+        return np.concatenate(
+            [x[robot.nq :], robot.forward_dynamics_numeric(x[: robot.nq], x[robot.nq :], zero)]
+        )
 
-    sol = solve_ivp(f, (0, 10), np.concatenate([q0, v0]), method="RK45", rtol=1e-12, atol=1e-12, dense_output=False)
+    sol = solve_ivp(
+        f, (0, 10), np.concatenate([q0, v0]), method="RK45", rtol=1e-12, atol=1e-12, dense_output=False
+    )
     assert sol.success
     energies = np.array([robot.energy(x[: robot.nq], x[robot.nq :]) for x in sol.y.T])
     kinetic_scale = max(abs(energies[0]), np.max(energies - np.min(energies)), 1e-12)
@@ -97,7 +101,9 @@ def test_planar_passive_first_joint_conserves_base_momentum(name):
         return np.array([np.sin(1.3 * t + k) * (1 + k) for k in range(robot.nu)])
 
     def f(t, x):
-        return np.concatenate([x[robot.nq :], robot.forward_dynamics_numeric(x[: robot.nq], x[robot.nq :], u(t))])
+        return np.concatenate(
+            [x[robot.nq :], robot.forward_dynamics_numeric(x[: robot.nq], x[robot.nq :], u(t))]
+        )
 
     sol = solve_ivp(f, (0, 10), np.zeros(2 * robot.nq), method="RK45", rtol=1e-12, atol=1e-12)
     assert sol.success
@@ -123,7 +129,9 @@ def test_symbolic_and_numeric_paths_agree_with_passive_forces():
         u = rng.uniform(-2, 2, robot.nu)
         xdot = np.asarray(robot.state_derivative(np.concatenate([q, v]), u)).ravel()
         np.testing.assert_allclose(xdot[: robot.nq], v, atol=0)
-        np.testing.assert_allclose(xdot[robot.nq :], robot.forward_dynamics_numeric(q, v, u), atol=1e-10, rtol=1e-10)
+        np.testing.assert_allclose(
+            xdot[robot.nq :], robot.forward_dynamics_numeric(q, v, u), atol=1e-10, rtol=1e-10
+        )
     tau = robot.passive_torque_numeric(np.array([0.3, 0, 0]), np.array([0.0, 1.0, -1.0]))
     np.testing.assert_allclose(tau, [0, -0.1 - 0.05 * np.tanh(100), 0.1 + 0.02 * np.tanh(100)])
 
@@ -167,8 +175,14 @@ def test_serial_chain_generator_writes_n_link_urdfs(tmp_path):
     x = -sum L_i sin(q1+..+qi), y = sum L_i cos(q1+..+qi)."""
     lengths = [0.5, 0.4, 0.3, 0.2]
     xml = robots.serial_chain(
-        4, masses=[1, 0.8, 0.6, 0.4], lengths=lengths, coms=[0.25, 0.2, 0.15, 0.1],
-        inertias=[0.02, 0.01, 0.005, 0.002], passive=[1], planar=True, path=tmp_path / "pa3.urdf",
+        4,
+        masses=[1, 0.8, 0.6, 0.4],
+        lengths=lengths,
+        coms=[0.25, 0.2, 0.15, 0.1],
+        inertias=[0.02, 0.01, 0.005, 0.002],
+        passive=[1],
+        planar=True,
+        path=tmp_path / "pa3.urdf",
     )
     assert (tmp_path / "pa3.urdf").read_text() == xml
     robot = planner.Robot.from_urdf(tmp_path / "pa3.urdf", gravity=0.0)
@@ -176,7 +190,9 @@ def test_serial_chain_generator_writes_n_link_urdfs(tmp_path):
     q = np.array([0.3, -0.7, 1.1, 0.4])
     tip, _ = robot.frame_placement_numeric(q, "tip")
     angles = np.cumsum(q)
-    np.testing.assert_allclose(tip[:2], [-np.sum(lengths * np.sin(angles)), np.sum(lengths * np.cos(angles))], atol=1e-14)
+    np.testing.assert_allclose(
+        tip[:2], [-np.sum(lengths * np.sin(angles)), np.sum(lengths * np.cos(angles))], atol=1e-14
+    )
     vertical = planner.Robot.from_urdf(robots.serial_chain(3, 1.0, 1.0, 0.5, 0.1, passive=[2]))
     assert vertical.actuated == ["joint1", "joint3"]
     tip, _ = vertical.frame_placement_numeric(np.array([0.2, 0, 0]), "tip")

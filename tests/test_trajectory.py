@@ -21,7 +21,12 @@ TINY = {
     "task": {"kind": "rest_to_rest", "initial": {"q": [0, 0]}, "final": {"q": ["pi/4", 0]}},
     "objective": "effort",
     "horizon": {"T": 2.0},
-    "transcription": {"method": "radau", "degree": 5, "intervals": 60, "mesh_refinement": {"tolerance": 5e-7}},
+    "transcription": {
+        "method": "radau",
+        "degree": 5,
+        "intervals": 60,
+        "mesh_refinement": {"tolerance": 5e-7},
+    },
     "initial_guess": {"type": "linear"},
     "outputs": {"sample_period": 0.01},
 }
@@ -71,7 +76,9 @@ def test_verification_measures_the_passive_residual_in_newton_metres(tiny):
     s = traj.sample(traj.knots)
     a = s.a.copy()
     a[:, 1] += 0.1
-    bad = Trajectory.from_samples(s.t, s.q, s.v, a, s.u, joint_names=traj.joint_names, actuated=traj.actuated, B=traj.B)
+    bad = Trajectory.from_samples(
+        s.t, s.q, s.v, a, s.u, joint_names=traj.joint_names, actuated=traj.actuated, B=traj.B
+    )
     m2, lc2, I2 = 0.932, 0.237, 0.0322
     expected = (m2 * lc2**2 + I2) * 0.1
     residual = verify(bad, result.robot).max_passive_residual
@@ -90,8 +97,18 @@ def test_csv_round_trip_reproduces_the_samples(tiny, tmp_path):
     for name in ("t", "q", "v", "a", "tau", "u"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-14, atol=1e-14, err_msg=name)
     header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
-    assert header == ["t", "q_joint1", "q_joint2", "v_joint1", "v_joint2", "a_joint1", "a_joint2",
-                      "tau_joint1", "tau_joint2", "u_joint1"]
+    assert header == [
+        "t",
+        "q_joint1",
+        "q_joint2",
+        "v_joint1",
+        "v_joint2",
+        "a_joint1",
+        "a_joint2",
+        "tau_joint1",
+        "tau_joint2",
+        "u_joint1",
+    ]
 
 
 def test_mcap_round_trip_and_metadata(tiny, tmp_path):
@@ -121,10 +138,22 @@ def test_same_problem_gives_byte_identical_csv(tmp_path, capsys):
     assert main(["solve", str(path), "--out", str(tmp_path / "a"), "--quiet"]) == 0
     assert main(["solve", str(path), "--out", str(tmp_path / "b"), "--quiet"]) == 0
     capsys.readouterr()
-    assert (tmp_path / "a" / "trajectory.csv").read_bytes() == (tmp_path / "b" / "trajectory.csv").read_bytes()
+    assert (tmp_path / "a" / "trajectory.csv").read_bytes() == (
+        tmp_path / "b" / "trajectory.csv"
+    ).read_bytes()
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
-    for key in ("status", "solver_status", "iterations", "build_time_s", "solve_time_s", "final_time", "cost",
-                "max_abs_u", "max_passive_residual", "max_bound_violation"):
+    for key in (
+        "status",
+        "solver_status",
+        "iterations",
+        "build_time_s",
+        "solve_time_s",
+        "final_time",
+        "cost",
+        "max_abs_u",
+        "max_passive_residual",
+        "max_bound_violation",
+    ):
         assert key in summary
     assert summary["status"] == "solved" and set(summary["max_abs_u"]) == {"joint1"}
     for png in ("angles", "velocities", "torques", "energy", "strobe"):

@@ -51,7 +51,9 @@ class EnergySwingUp(Controller):
     ) -> None:
         super().__init__()
         if robot.nq != 2 or robot.nu != 1:
-            raise InputError(f"the book 3.1 swing-up needs a two-link robot with one actuated joint, got {robot!r}")
+            raise InputError(
+                f"the book 3.1 swing-up needs a two-link robot with one actuated joint, got {robot!r}"
+            )
         self.robot = robot
         self.a = int(robot.actuated_v[0])
         self.alpha1, self.alpha2, self.eta, self.gamma0, self.eps = alpha1, alpha2, eta, gamma0, eps

@@ -44,8 +44,13 @@ class PDFeedforward(Controller):
 
     name = "pd"
 
-    def __init__(self, trajectory: Trajectory, actuated_v: Sequence[int], kp: float | Sequence[float] = 50.0,
-                 kd: float | Sequence[float] = 5.0) -> None:
+    def __init__(
+        self,
+        trajectory: Trajectory,
+        actuated_v: Sequence[int],
+        kp: float | Sequence[float] = 50.0,
+        kd: float | Sequence[float] = 5.0,
+    ) -> None:
         super().__init__()
         self.trajectory = trajectory
         self.act = np.asarray(actuated_v, dtype=int)

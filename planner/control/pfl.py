@@ -56,8 +56,13 @@ class CollocatedPFL(_PFL):
 
     name = "collocated_pfl"
 
-    def __init__(self, robot: Robot, trajectory: Trajectory, kp: float | Sequence[float] = 100.0,
-                 kd: float | Sequence[float] = 20.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        trajectory: Trajectory,
+        kp: float | Sequence[float] = 100.0,
+        kd: float | Sequence[float] = 20.0,
+    ) -> None:
         super().__init__(robot, trajectory)
         self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (len(self.a),))
         self.kd = np.broadcast_to(np.asarray(kd, dtype=float), (len(self.a),))
@@ -85,8 +90,13 @@ class NonCollocatedPFL(_PFL):
 
     name = "noncollocated_pfl"
 
-    def __init__(self, robot: Robot, trajectory: Trajectory, kp: float | Sequence[float] = 100.0,
-                 kd: float | Sequence[float] = 20.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        trajectory: Trajectory,
+        kp: float | Sequence[float] = 100.0,
+        kd: float | Sequence[float] = 20.0,
+    ) -> None:
         super().__init__(robot, trajectory)
         if len(self.a) < len(self.p):
             raise InputError("non-collocated PFL needs at least as many actuated as passive joints")
@@ -114,12 +124,30 @@ class SlidingModeTracker(CollocatedPFL):
 
     name = "ftsm"
 
-    def __init__(self, robot: Robot, trajectory: Trajectory, alpha: float = 5.0, beta: float = 2.0, p: float = 0.6,
-                 k1: float = 10.0, k2: float = 5.0, r: float = 0.6, e_min: float = 1e-4) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        trajectory: Trajectory,
+        alpha: float = 5.0,
+        beta: float = 2.0,
+        p: float = 0.6,
+        k1: float = 10.0,
+        k2: float = 5.0,
+        r: float = 0.6,
+        e_min: float = 1e-4,
+    ) -> None:
         super().__init__(robot, trajectory)
         if not 0 < p < 1 or not 0 < r < 1:
             raise InputError(f"sliding mode: the exponents p and r must lie in (0, 1), got p={p}, r={r}")
-        self.alpha, self.beta, self.pw, self.k1, self.k2, self.r, self.e_min = alpha, beta, p, k1, k2, r, e_min
+        self.alpha, self.beta, self.pw, self.k1, self.k2, self.r, self.e_min = (
+            alpha,
+            beta,
+            p,
+            k1,
+            k2,
+            r,
+            e_min,
+        )
 
     def outer_loop(self, t, q, v, q_ref, v_ref, a_ref) -> np.ndarray:
         a = self.a

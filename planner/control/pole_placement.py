@@ -44,8 +44,13 @@ class PolePlacement(Controller):
 
     name = "pole_placement"
 
-    def __init__(self, robot: Robot, trajectory: Trajectory, poles: Sequence[float] = (-5.5, -8.0, -10.0, -15.0),
-                 hold: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        trajectory: Trajectory,
+        poles: Sequence[float] = (-5.5, -8.0, -10.0, -15.0),
+        hold: np.ndarray | None = None,
+    ) -> None:
         super().__init__()
         if robot.nu != 1:
             raise InputError(f"pole placement is single-input; '{robot.name}' has {robot.nu} inputs")

@@ -2,7 +2,14 @@
 
 from .nlp import NLPResult, Solver, SolverSettings
 from .problem import OCP, Constraint
-from .transcription import Collocation, Discretization, HermiteSimpson, MultipleShooting, Transcription, make_transcription
+from .transcription import (
+    Collocation,
+    Discretization,
+    HermiteSimpson,
+    MultipleShooting,
+    Transcription,
+    make_transcription,
+)
 
 __all__ = [
     "OCP",

@@ -53,12 +53,22 @@ def from_trajectory(trajectory, nu_total: int, label: str = "trajectory") -> Gue
     return Guess(state, control, T, label)
 
 
-def from_piecewise(state_pp, breaks: np.ndarray, controls: np.ndarray, label: str, info: dict | None = None) -> Guess:
+def from_piecewise(
+    state_pp, breaks: np.ndarray, controls: np.ndarray, label: str, info: dict | None = None
+) -> Guess:
     """A guess from a state ``PPoly`` and piecewise-constant controls (intervals x nu)."""
     T = float(breaks[-1] - breaks[0])
 
     def control(t):
-        k = np.clip(np.searchsorted(breaks, np.atleast_1d(t) + breaks[0], side="right") - 1, 0, len(controls) - 1)
+        k = np.clip(
+            np.searchsorted(breaks, np.atleast_1d(t) + breaks[0], side="right") - 1, 0, len(controls) - 1
+        )
         return controls[k]
 
-    return Guess(lambda t: np.atleast_2d(state_pp(np.clip(np.atleast_1d(t) + breaks[0], breaks[0], breaks[-1]))), control, T, label, info or {})
+    return Guess(
+        lambda t: np.atleast_2d(state_pp(np.clip(np.atleast_1d(t) + breaks[0], breaks[0], breaks[-1]))),
+        control,
+        T,
+        label,
+        info or {},
+    )

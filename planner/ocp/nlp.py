@@ -104,7 +104,12 @@ def _solver_options(settings: SolverSettings) -> dict[str, Any]:
         }
         return {"expand": True, "print_time": False, "ipopt": inner}
     if name == "fatrop":
-        inner = {"print_level": 0, "max_iter": settings.max_iterations, "tol": settings.tolerance, **settings.options}
+        inner = {
+            "print_level": 0,
+            "max_iter": settings.max_iterations,
+            "tol": settings.tolerance,
+            **settings.options,
+        }
         return {"expand": True, "print_time": False, "structure_detection": "auto", "fatrop": inner}
     if name == "sqpmethod":
         return {
@@ -149,7 +154,11 @@ class Solver:
         self.build_time_s = time.perf_counter() - t0
 
     def solve(
-        self, w0: np.ndarray, weights: np.ndarray, lbw: np.ndarray | None = None, ubw: np.ndarray | None = None
+        self,
+        w0: np.ndarray,
+        weights: np.ndarray,
+        lbw: np.ndarray | None = None,
+        ubw: np.ndarray | None = None,
     ) -> NLPResult:
         disc = self.disc
         lbw = disc.lbw if lbw is None else lbw
@@ -159,7 +168,9 @@ class Solver:
         try:
             out = self.nlpsol(x0=w0, p=weights, lbx=lbw, ubx=ubw, lbg=disc.lbg, ubg=disc.ubg)
         except RuntimeError as exc:  # evaluation errors (NaN) inside the solver
-            return NLPResult(w0, float("nan"), False, f"error: {exc}"[:200], 0, time.perf_counter() - t0, float("inf"))
+            return NLPResult(
+                w0, float("nan"), False, f"error: {exc}"[:200], 0, time.perf_counter() - t0, float("inf")
+            )
         elapsed = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(out["x"]).ravel()

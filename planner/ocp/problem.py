@@ -71,9 +71,13 @@ class OCP:
 
     def __post_init__(self) -> None:
         for name in ("x_lower", "x_upper", "x0_lower", "x0_upper", "xT_lower", "xT_upper"):
-            setattr(self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (self.nx,)).copy())
+            setattr(
+                self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (self.nx,)).copy()
+            )
         for name in ("u_lower", "u_upper"):
-            setattr(self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (self.nu,)).copy())
+            setattr(
+                self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (self.nu,)).copy()
+            )
         self.weights = {"time": 0.0, **{k: 0.0 for k in self.running_costs}, **self.weights}
 
     @property

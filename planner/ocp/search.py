@@ -66,7 +66,9 @@ def multistart(
     steps = max(1, math.ceil(max_arc / rk4_step))
     method = MultipleShooting(steps)
     settings = settings or SolverSettings(max_iterations=150)
-    solver = OCPSolver(ocp, method, settings, optimize_lengths=True, absolute_length_bounds=(0.0, max_arc), label="search")
+    solver = OCPSolver(
+        ocp, method, settings, optimize_lengths=True, absolute_length_bounds=(0.0, max_arc), label="search"
+    )
     disc, _, _ = solver.solver(uniform_fractions(arcs))
     rk4 = method._rk4(ocp)
     nu = ocp.nu
@@ -97,7 +99,11 @@ def multistart(
             continue
         successes += 1
         guess = from_piecewise(
-            solution.state_pp(), solution.breaks, solution.controls, f"multistart {start}", {"start": start, "T": solution.T}
+            solution.state_pp(),
+            solution.breaks,
+            solution.controls,
+            f"multistart {start}",
+            {"start": start, "T": solution.T},
         )
         found.append((solution.cost, guess))
     found.sort(key=lambda item: item[0])

@@ -191,7 +191,9 @@ class Transcription(ABC):
 
         offsets = np.arange(N) * stage
         index = {
-            "X": np.concatenate([offsets[None, :] + np.arange(nx)[:, None], N * stage + np.arange(nx)[:, None]], axis=1),
+            "X": np.concatenate(
+                [offsets[None, :] + np.arange(nx)[:, None], N * stage + np.arange(nx)[:, None]], axis=1
+            ),
             "inner": offsets[None, :] + nx + np.arange(n_inner)[:, None],
             "U": offsets[None, :] + nx + n_inner + np.arange(nu)[:, None],
         }
@@ -306,7 +308,9 @@ class Transcription(ABC):
 
     @staticmethod
     def _costs(ocp: OCP, x, u) -> ca.SX:
-        return ca.vertcat(*[L(x, u) for L in ocp.running_costs.values()]) if ocp.running_costs else ca.SX(0, 1)
+        return (
+            ca.vertcat(*[L(x, u) for L in ocp.running_costs.values()]) if ocp.running_costs else ca.SX(0, 1)
+        )
 
 
 class Collocation(Transcription):
@@ -345,13 +349,19 @@ class Collocation(Transcription):
         if abs(self.Q[0]) > 1e-14:
             cost = cost + h * float(self.Q[0]) * self._costs(ocp, xk, u)
         eq.append(xnext - ca.mtimes(Z, ca.DM(self.D)))
-        out = [ca.vertcat(*eq), ca.vertcat(*path) if path else ca.SX(0, 1), cost if ocp.running_costs else ca.SX(0, 1)]
+        out = [
+            ca.vertcat(*eq),
+            ca.vertcat(*path) if path else ca.SX(0, 1),
+            cost if ocp.running_costs else ca.SX(0, 1),
+        ]
         return ca.Function("collocation_interval", [xk, xnext, z, u, h, p], out).expand()
 
     def state_pp(self, ocp: OCP, values: dict[str, np.ndarray], breaks: np.ndarray) -> PPoly:
         N, d, nx = len(breaks) - 1, self.degree, ocp.nx
         Z = values["inner"].reshape(nx, d, N, order="F")  # (nx, d, N)
-        nodes_values = np.concatenate([values["X"][:, None, :N], Z], axis=1).transpose(2, 1, 0)  # (N, d+1, nx)
+        nodes_values = np.concatenate([values["X"][:, None, :N], Z], axis=1).transpose(
+            2, 1, 0
+        )  # (N, d+1, nx)
         return _pp_from_nodes(breaks, self.nodes, nodes_values)
 
 
@@ -433,7 +443,9 @@ class MultipleShooting(Transcription):
         path_fn, _, _ = ocp.path_function()
         path = path_fn(xk, u) if path_fn is not None else ca.SX(0, 1)
         cost = q if ocp.running_costs else ca.SX(0, 1)
-        return ca.Function("shooting_interval", [xk, xnext, z, u, h, p], [xnext - xs[:, -1], path, cost]).expand()
+        return ca.Function(
+            "shooting_interval", [xk, xnext, z, u, h, p], [xnext - xs[:, -1], path, cost]
+        ).expand()
 
     def state_pp(self, ocp: OCP, values: dict[str, np.ndarray], breaks: np.ndarray) -> PPoly:
         rk4 = self._rk4(ocp)
@@ -465,4 +477,6 @@ def make_transcription(method: str, degree: int = 3, rk4_steps: int = 4) -> Tran
         return HermiteSimpson()
     if method == "multiple_shooting":
         return MultipleShooting(rk4_steps)
-    raise ValueError(f"unknown transcription {method!r}; expected radau, legendre, hermite_simpson, multiple_shooting")
+    raise ValueError(
+        f"unknown transcription {method!r}; expected radau, legendre, hermite_simpson, multiple_shooting"
+    )

@@ -75,7 +75,11 @@ def serial_chain(
     lengths = [float(v) for v in _as_list("lengths", lengths, n)]
     coms = [float(v) for v in _as_list("coms", coms, n)]
     inertias = _as_list("inertias", inertias, n)
-    efforts = [0.0] * n if effort_limits is None else [float(e) for e in _as_list("effort_limits", effort_limits, n)]
+    efforts = (
+        [0.0] * n
+        if effort_limits is None
+        else [float(e) for e in _as_list("effort_limits", effort_limits, n)]
+    )
     for label, values in (("masses", masses), ("lengths", lengths)):
         if any(v < 0 for v in values):
             raise RobotError(f"serial_chain: {label} must be >= 0, got {values}")
@@ -99,8 +103,11 @@ def serial_chain(
         lines.append(f"  <!-- Source: {escape(source)} -->")
     lines.append(
         "  <!-- "
-        + ("Horizontal plane: joint axes +z, links along +y at q = 0." if planar else
-           "Vertical plane: joint axes +y, links along +z at q = 0 (straight up), gravity -z.")
+        + (
+            "Horizontal plane: joint axes +z, links along +y at q = 0."
+            if planar
+            else "Vertical plane: joint axes +y, links along +z at q = 0 (straight up), gravity -z."
+        )
         + " Passive joints: "
         + (", ".join(sorted(passive_names)) or "none")
         + ". -->"

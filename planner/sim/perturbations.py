@@ -98,6 +98,8 @@ class Perturbations:
         out = np.zeros(len(names))
         for joint, value in values.items():
             if joint not in names:
-                raise SimulationError(f"perturbation {what}: unknown joint '{joint}'; joints are {list(names)}")
+                raise SimulationError(
+                    f"perturbation {what}: unknown joint '{joint}'; joints are {list(names)}"
+                )
             out[list(names).index(joint)] = value
         return out

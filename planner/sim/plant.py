@@ -76,8 +76,15 @@ class Plant:
         u0 = np.zeros(self.robot.nu) if u0 is None else np.asarray(u0, dtype=float)
         return np.asarray(
             self.compiled().rollout(
-                np.asarray(x0, dtype=float), np.atleast_2d(np.asarray(K, dtype=float)), u0, float(dt), int(steps),
-                modes[stop], center, tolerance, float(energy_threshold),
+                np.asarray(x0, dtype=float),
+                np.atleast_2d(np.asarray(K, dtype=float)),
+                u0,
+                float(dt),
+                int(steps),
+                modes[stop],
+                center,
+                tolerance,
+                float(energy_threshold),
             )
         )
 
@@ -92,7 +99,9 @@ class Plant:
         out[self.nq :] = pin.aba(self.model, self.data, q, v, tau)
         return out
 
-    def rk4_step(self, x: np.ndarray, u: np.ndarray, dt: float, tau_extra: np.ndarray | None = None) -> np.ndarray:
+    def rk4_step(
+        self, x: np.ndarray, u: np.ndarray, dt: float, tau_extra: np.ndarray | None = None
+    ) -> np.ndarray:
         """One classical RK4 step of length dt [s] with u held constant."""
         k1 = self.xdot(x, u, tau_extra)
         k2 = self.xdot(x + 0.5 * dt * k1, u, tau_extra)

@@ -98,7 +98,9 @@ def simulate(
     control_dt = control_dt or plant_dt
     ratio = control_dt / plant_dt
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-        raise SimulationError(f"control_dt ({control_dt} s) must be a whole multiple of plant_dt ({plant_dt} s)")
+        raise SimulationError(
+            f"control_dt ({control_dt} s) must be a whole multiple of plant_dt ({plant_dt} s)"
+        )
     if method not in ("rk4", "dop853"):
         raise SimulationError(f"unknown integrator {method!r}; expected rk4 or dop853")
     every = int(round(ratio))
@@ -119,7 +121,9 @@ def simulate(
         q_amp = np.broadcast_to(np.asarray(noise.q, dtype=float), (nq,))
         v_amp = np.broadcast_to(np.asarray(noise.v, dtype=float), (nv,))
         amp = np.concatenate([q_amp, v_amp])
-    impulses = [(imp.t, imp.t + imp.duration, np.asarray(imp.torque, dtype=float)) for imp in perturbations.impulses]
+    impulses = [
+        (imp.t, imp.t + imp.duration, np.asarray(imp.torque, dtype=float)) for imp in perturbations.impulses
+    ]
     for _, _, torque in impulses:
         if torque.shape != (nv,):
             raise SimulationError(f"impulse torque: expected {nv} values (one per joint), got {torque.shape}")
@@ -146,7 +150,11 @@ def simulate(
         if k % every == 0:
             measured = x.copy()
             if noise is not None:
-                draw = rng.uniform(-1.0, 1.0, x.shape) if noise.kind == "uniform" else rng.standard_normal(x.shape)
+                draw = (
+                    rng.uniform(-1.0, 1.0, x.shape)
+                    if noise.kind == "uniform"
+                    else rng.standard_normal(x.shape)
+                )
                 measured = measured + amp * draw
             command = np.asarray(controller(t, measured), dtype=float).reshape(nu)
             queue.append(command)
@@ -167,7 +175,11 @@ def simulate(
         else:
             sol = solve_ivp(
                 lambda _t, z: np.asarray(plant.xdot_extra(z, u, tau_extra)),
-                (t, t + plant_dt), x, method="DOP853", rtol=rtol, atol=rtol,
+                (t, t + plant_dt),
+                x,
+                method="DOP853",
+                rtol=rtol,
+                atol=rtol,
             )
             x = sol.y[:, -1]
         applied_log.append(u.copy())
@@ -206,8 +218,16 @@ def _closed_loop_trajectory(robot: Robot, plant, t, x, u) -> Trajectory:
     acc = np.array([np.asarray(plant.xdot(xi, ui))[nq:] for xi, ui in zip(x, u)])
     tau = np.array([robot.B @ ui + robot.passive_torque_numeric(xi[:nq], xi[nq:]) for xi, ui in zip(x, u)])
     return Trajectory.from_samples(
-        t, x[:, :nq], x[:, nq:], acc, u, tau=tau, joint_names=robot.joint_names, actuated=robot.actuated,
-        B=robot.B, control_hold=True,
+        t,
+        x[:, :nq],
+        x[:, nq:],
+        acc,
+        u,
+        tau=tau,
+        joint_names=robot.joint_names,
+        actuated=robot.actuated,
+        B=robot.B,
+        control_hold=True,
     )
 
 

@@ -26,10 +26,14 @@ def load_robot(problem: Problem) -> Robot:
         raise ProblemError(f"{label}: field 'robot.name': {exc}") from None
     for joint in spec.joints:
         if joint not in joint_names:
-            raise ProblemError(f"{label}: field 'robot.joints.{joint}': unknown joint; joints are {joint_names}")
+            raise ProblemError(
+                f"{label}: field 'robot.joints.{joint}': unknown joint; joints are {joint_names}"
+            )
     for joint in spec.actuated or []:
         if joint not in joint_names:
-            raise ProblemError(f"{label}: field 'robot.actuated': unknown joint '{joint}'; joints are {joint_names}")
+            raise ProblemError(
+                f"{label}: field 'robot.actuated': unknown joint '{joint}'; joints are {joint_names}"
+            )
     options: dict = {}
     if spec.actuated is not None:
         options["actuated"] = spec.actuated
@@ -65,7 +69,9 @@ class Entry:
     wrap: bool = False
 
 
-def parse_entries(field: EntryField | None, names: list[str], default: float | None, where: str) -> list[Entry]:
+def parse_entries(
+    field: EntryField | None, names: list[str], default: float | None, where: str
+) -> list[Entry]:
     """Per-joint entries from a problem field (mapping by name, list, or one value)."""
     if field is None:
         raw = [default if default is not None else "free"] * len(names)
@@ -76,7 +82,9 @@ def parse_entries(field: EntryField | None, names: list[str], default: float | N
         raw = [field.get(n, default if default is not None else "free") for n in names]
     elif isinstance(field, list):
         if len(field) != len(names):
-            raise ProblemError(f"field '{where}': expected {len(names)} entries (joints {names}), got {len(field)}")
+            raise ProblemError(
+                f"field '{where}': expected {len(names)} entries (joints {names}), got {len(field)}"
+            )
         raw = list(field)
     else:
         raw = [field] * len(names)
@@ -175,7 +183,14 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
         # sin(q - q*) = 0 and cos(q - q*) >= 0: q = q* + 2 pi k, smooth and well conditioned
         g = ca.vertcat(ca.sin(d), ca.cos(d))
         n = len(idx)
-        return [Constraint(ca.Function(name, [x], [g]), np.r_[np.zeros(n), np.zeros(n)], np.r_[np.zeros(n), np.full(n, np.inf)], name)]
+        return [
+            Constraint(
+                ca.Function(name, [x], [g]),
+                np.r_[np.zeros(n), np.zeros(n)],
+                np.r_[np.zeros(n), np.full(n, np.inf)],
+                name,
+            )
+        ]
 
     initial_constraints = wrapped(initial, "initial_wrap")
     final_constraints = wrapped(final, "final_wrap")
@@ -217,7 +232,11 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
         v_act = x[nq:][robot.actuated_v.tolist()]
         s_plus, s_minus = u[nu : nu + n_slack], u[nu + n_slack :]
         running["energy"] = ca.Function("energy", [x, u], [ca.sum1(s_plus + s_minus)])
-        path.append(Constraint(ca.Function("power_split", [x, u], [u[:nu] * v_act - s_plus + s_minus]), 0.0, 0.0, "power"))
+        path.append(
+            Constraint(
+                ca.Function("power_split", [x, u], [u[:nu] * v_act - s_plus + s_minus]), 0.0, 0.0, "power"
+            )
+        )
         u_lower = np.r_[u_lower, np.zeros(2 * n_slack)]
         u_upper = np.r_[u_upper, np.full(2 * n_slack, np.inf)]
     weights = {"time": objective.time, "effort": objective.effort, "energy": objective.energy}
@@ -228,11 +247,15 @@ def _build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
     q, v, a = x[:nq], x[nq:], xd[nq:]
     tau = ca.mtimes(ca.DM(robot.B), u[:nu]) + robot.passive_torque(q, v)
     r = robot.casadi.inverse_dynamics(q, v, a) - tau
-    residual = ca.Function("residual", [x, xd, u], [r[robot.passive_v.tolist()] if len(robot.passive_v) else ca.SX(0, 1)])
+    residual = ca.Function(
+        "residual", [x, xd, u], [r[robot.passive_v.tolist()] if len(robot.passive_v) else ca.SX(0, 1)]
+    )
 
     horizon = problem.horizon
     T = None if horizon.free else float(horizon.T)
-    T_guess = horizon.guess or (T if T is not None else min(max(horizon.min, 0.5 * (horizon.min + horizon.max)), horizon.max))
+    T_guess = horizon.guess or (
+        T if T is not None else min(max(horizon.min, 0.5 * (horizon.min + horizon.max)), horizon.max)
+    )
     ocp = OCP(
         dynamics=dynamics,
         x_lower=x_lower,

@@ -90,7 +90,9 @@ class PlanResult:
             "max_boundary_error": ver.max_boundary_error if ver else None,
         }
         if self.trajectory is not None:
-            u = self.trajectory.u(self.trajectory.dense_times(self.problem.outputs.verification.samples_per_interval))
+            u = self.trajectory.u(
+                self.trajectory.dense_times(self.problem.outputs.verification.samples_per_interval)
+            )
             out["max_abs_u"] = {j: float(np.max(np.abs(u[:, k]))) for k, j in enumerate(robot.actuated)}
         tr = self.problem.transcription
         out["transcription"] = {
@@ -151,7 +153,9 @@ def continuation_schedule(problem: Problem) -> Schedule:
     first = {"effort": efforts[0]} if efforts else {}
     steps: list[tuple] = []
     if problem.horizon.free and objective.time > 0 and cont.fixed_time_first:
-        steps.append(({"time": 0.0, "effort": max(objective.effort, 1.0), "energy": objective.energy}, 1.0, True))
+        steps.append(
+            ({"time": 0.0, "effort": max(objective.effort, 1.0), "energy": objective.energy}, 1.0, True)
+        )
     steps += [(first, float(s)) for s in cont.torque_scales]
     steps += [({"effort": float(w)}, 1.0) for w in efforts]
     steps.append(({}, 1.0))
@@ -250,7 +254,9 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
             say("rewinding: searching the friction coefficient mu ...")
             spec = problem.initial_guess.rewinding
             rewound = rewinding(robot, task.xT_guess, task.x0_guess, spec)
-            say(f"rewinding: mu = {rewound.mu:.6g} N m s/rad, t_d = {rewound.t_d:.4g} s ({rewound.definition})")
+            say(
+                f"rewinding: mu = {rewound.mu:.6g} N m s/rad, t_d = {rewound.t_d:.4g} s ({rewound.definition})"
+            )
             if spec.torque_bound:
                 bound = rewound.max_abs_u
                 ocp.u_lower[: task.nu], ocp.u_upper[: task.nu] = -bound, bound
@@ -271,11 +277,20 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
         say(f"solving from the {guess.label} guess ({tr.method}, N = {tr.intervals}) ...")
         solution = solver.solve(guess, fractions, schedule)
         candidates.append(
-            Candidate(guess.label, solution.result.status, solution.success, solution.T, solution.cost,
-                      solution.iterations, solution.solve_time_s)
+            Candidate(
+                guess.label,
+                solution.result.status,
+                solution.success,
+                solution.T,
+                solution.cost,
+                solution.iterations,
+                solution.solve_time_s,
+            )
         )
         say(f"  {guess.label}: {solution.result.status}, T = {solution.T:.6g} s, cost = {solution.cost:.6g}")
-        if best is None or (solution.success and (not best[0].success or solution.cost < best[0].cost - 1e-9)):
+        if best is None or (
+            solution.success and (not best[0].success or solution.cost < best[0].cost - 1e-9)
+        ):
             best = (solution, guess.label)
 
     for guess in guesses:
@@ -284,7 +299,9 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
         # The search explores around the best horizon found so far (or the problem's guess).
         ms = problem.initial_guess.multistart
         reference = best[0].T if best is not None and best[0].success else problem.horizon.guess
-        say(f"multistart: {ms.starts} starts on {ms.arcs} arcs around T = {reference or ocp.T_guess:.4g} s ...")
+        say(
+            f"multistart: {ms.starts} starts on {ms.arcs} arcs around T = {reference or ocp.T_guess:.4g} s ..."
+        )
         search = multistart(
             ocp,
             task.x0_guess,
@@ -294,11 +311,15 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
             max_arc=ms.max_arc,
             keep=ms.keep,
             seed=ms.seed,
-            settings=SolverSettings(s.name if s.name != "fatrop" else "ipopt", ms.max_iterations, s.tolerance, {}, False),
+            settings=SolverSettings(
+                s.name if s.name != "fatrop" else "ipopt", ms.max_iterations, s.tolerance, {}, False
+            ),
             torque_scale=ms.torque_scale,
             T_reference=reference,
         )
-        say(f"multistart: {search.successes}/{search.starts} converged, best costs {[round(c, 4) for c in search.costs]}")
+        say(
+            f"multistart: {search.successes}/{search.starts} converged, best costs {[round(c, 4) for c in search.costs]}"
+        )
         for guess in search.guesses:
             solve_from(guess)
     if best is None:  # the search found nothing and no other guess was asked for
@@ -307,10 +328,16 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
     if solution.success and tr.mesh_refinement is not None:
         mr = tr.mesh_refinement
         say(f"mesh refinement to {mr.tolerance:g} N m ...")
-        order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
+        order = (
+            tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
+        )
         solution = solver.refine(
-            solution, mr.tolerance, max_rounds=mr.max_rounds, max_intervals=mr.max_intervals,
-            samples=mr.samples_per_interval, order=order,
+            solution,
+            mr.tolerance,
+            max_rounds=mr.max_rounds,
+            max_intervals=mr.max_intervals,
+            samples=mr.samples_per_interval,
+            order=order,
         )
         say(f"  {solution.disc.N} intervals, T = {solution.T:.6g} s")
 

@@ -64,7 +64,11 @@ class RewindingResult:
             "settled": self.settled,
             "exact": self.exact,
             "max_abs_u": self.max_abs_u.tolist(),
-            "grid": {"mu_min": float(self.mu_grid[0]), "mu_max": float(self.mu_grid[-1]), "points": len(self.mu_grid)},
+            "grid": {
+                "mu_min": float(self.mu_grid[0]),
+                "mu_max": float(self.mu_grid[-1]),
+                "points": len(self.mu_grid),
+            },
             "evaluations": self.evaluations,
         }
 
@@ -101,7 +105,12 @@ class _Fall:
         robot, nq = self.robot, self.robot.nq
         K = np.zeros((robot.nu, 2 * nq))
         K[np.arange(robot.nu), nq + robot.actuated_v] = mu  # tau_a = -mu v_a
-        stop = {"first_entry": "enter", "angles": "enter_angles", "stay": "never", "energy_fraction": "energy"}[definition]
+        stop = {
+            "first_entry": "enter",
+            "angles": "enter_angles",
+            "stay": "never",
+            "energy_fraction": "energy",
+        }[definition]
         threshold = self.e_bottom + self.spec.fallback_energy_fraction * (self.e_top - self.e_bottom)
         xs = self.plant.rollout_linear_feedback(
             self.x_eps,
@@ -133,7 +142,11 @@ class _Fall:
             return n * spec.step if self.inside(xs[-1], definition == "angles") else math.inf
         # energy_fraction
         threshold = self.e_bottom + spec.fallback_energy_fraction * (self.e_top - self.e_bottom)
-        return n * spec.step if self.robot.energy(xs[-1][: self.robot.nq], xs[-1][self.robot.nq :]) <= threshold else math.inf
+        return (
+            n * spec.step
+            if self.robot.energy(xs[-1][: self.robot.nq], xs[-1][self.robot.nq :]) <= threshold
+            else math.inf
+        )
 
     def t_d(self, mu: float, definition: str) -> float:
         xs, us = self.simulate(mu, definition)
@@ -143,7 +156,6 @@ class _Fall:
 def rewinding(robot: Robot, x_top: np.ndarray, x_bottom: np.ndarray, spec: RewindingSpec) -> RewindingResult:
     """Search mu for the fastest fall from near ``x_top`` into the settling set around
     ``x_bottom``, then rewind it (see the module docstring)."""
-    nq = robot.nq
     joint = spec.joint_offset or robot.joint_names[0]
     x_eps = np.asarray(x_top, dtype=float).copy()
     x_eps[robot.v_index(joint)] += spec.epsilon
@@ -174,7 +186,12 @@ def rewinding(robot: Robot, x_top: np.ndarray, x_bottom: np.ndarray, spec: Rewin
                     seen[mu] = fall.t_d(mu, definition)
                     return seen[mu] if np.isfinite(seen[mu]) else 1e6
 
-                minimize_scalar(objective, bounds=(lo, hi), method="bounded", options={"xatol": spec.mu_step / 50, "maxiter": 12})
+                minimize_scalar(
+                    objective,
+                    bounds=(lo, hi),
+                    method="bounded",
+                    options={"xatol": spec.mu_step / 50, "maxiter": 12},
+                )
                 for mu, t in seen.items():
                     if t < best_t:
                         best_mu, best_t = float(mu), float(t)
