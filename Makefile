@@ -41,6 +41,8 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bridge.py
 	$(PY) benchmarks/ocp.py
+	$(PY) benchmarks/closed_loop.py
+	$(PY) benchmarks/nmpc.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks
