@@ -2,8 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/ocp.py [--repeat 3]``. Prints a Markdown table.
 
-For each shipped swing-up problem the warm start is the problem's rewinding trajectory (the same
-for every N), and the problem's continuation schedule is solved on one NLP (the effort weights
+For each shipped swing-up problem the warm start is the problem's rewinding trajectory (the
+Pendubot: the linear guess, which wins in its pipeline), the same for every N, and the problem's continuation schedule is solved on one NLP (the effort weights
 are NLP parameters). Columns:
 - build [s]: NLP construction (the mapped interval function, IPOPT with exact Hessian,
   ``expand=True``), median over repeats;
@@ -23,6 +23,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ["spong_acrobot_min_time", "book_3_2_rewinding_acrobot", "book_3_1_pendubot_swing_up"]
 SIZES = [40, 100, 200]
+# the candidate that wins in the pipeline (summary.json "winner"); the others start from rewinding
+WINNING_GUESS = {"book_3_1_pendubot_swing_up": "linear"}
 
 
 def main() -> None:
@@ -32,7 +34,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from planner.ocp import SolverSettings, make_transcription
-    from planner.ocp.guess import from_trajectory
+    from planner.ocp.guess import from_trajectory, linear
     from planner.ocp.solve import OCPSolver, uniform_fractions
     from planner.problem import Problem
     from planner.tasks.build import build_ocp, load_robot
@@ -44,11 +46,14 @@ def main() -> None:
         problem = Problem.from_yaml(ROOT / "problems" / f"{name}.yaml")
         robot = load_robot(problem)
         task = build_ocp(problem, robot)
-        rw = rewinding(robot, task.xT_guess, task.x0_guess, problem.initial_guess.rewinding)
-        if problem.initial_guess.rewinding.torque_bound:
-            task.ocp.u_lower[: task.nu], task.ocp.u_upper[: task.nu] = -rw.max_abs_u, rw.max_abs_u
-        guess = from_trajectory(rw.trajectory, task.ocp.nu, "rewinding")
-        guess.T = float(np.clip(guess.T, *task.ocp.T_bounds))
+        if WINNING_GUESS.get(name) == "linear":
+            guess = linear(task.x0_guess, task.xT_guess, task.ocp.T_guess, task.ocp.nu)
+        else:
+            rw = rewinding(robot, task.xT_guess, task.x0_guess, problem.initial_guess.rewinding)
+            if problem.initial_guess.rewinding.torque_bound:
+                task.ocp.u_lower[: task.nu], task.ocp.u_upper[: task.nu] = -rw.max_abs_u, rw.max_abs_u
+            guess = from_trajectory(rw.trajectory, task.ocp.nu, "rewinding")
+            guess.T = float(np.clip(guess.T, *task.ocp.T_bounds))
         schedule = continuation_schedule(problem)
         s = problem.solver
         base = None

@@ -348,18 +348,7 @@ def run_study(
     for name in names:
         controller = make_controller(name, robot, reference, spec)
         for case in cases:
-            started = time.perf_counter()
-            result = simulate(
-                robot,
-                controller,
-                x0,
-                duration,
-                plant_dt=spec.plant_dt,
-                control_dt=spec.control_dt,
-                perturbations=case.perturbations,
-                seed=spec.seed,
-            )
-            wall = time.perf_counter() - started
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
             s = scores_of(result, robot, x_goal)
             converged = (
                 result.ok and s.final_error < spec.success_tolerance and (s.success or s.swingup_time is None)
@@ -370,6 +359,22 @@ def run_study(
     if bar is not None:
         bar.stop()
     return Study(problem, robot, reference, runs, planned)
+
+
+def _simulate_case(robot: Robot, controller, x0, duration: float, spec: VerifySpec, case: Case):
+    """One closed-loop run of a study and its wall-clock time [s]."""
+    started = time.perf_counter()
+    result = simulate(
+        robot,
+        controller,
+        x0,
+        duration,
+        plant_dt=spec.plant_dt,
+        control_dt=spec.control_dt,
+        perturbations=case.perturbations,
+        seed=spec.seed,
+    )
+    return result, time.perf_counter() - started
 
 
 ONLINE_CONTROLLERS = ("nmpc_ftsm",)
@@ -392,18 +397,7 @@ def _run_online_study(problem: Problem, robot: Robot, spec: VerifySpec, names: l
     for name in names:
         controller = make_controller(name, robot, None, spec, target=task.end_effector)
         for case in cases_for(robot, spec, None):
-            started = time.perf_counter()
-            result = simulate(
-                robot,
-                controller,
-                x0,
-                duration,
-                plant_dt=spec.plant_dt,
-                control_dt=spec.control_dt,
-                perturbations=case.perturbations,
-                seed=spec.seed,
-            )
-            wall = time.perf_counter() - started
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
             end = robot.frame_placement_numeric(result.x[-1][: robot.nq], task.end_effector[0])[0][:2]
             error = float(np.linalg.norm(end - task.end_effector[1]))
             s = dataclasses.replace(scores_of(result, robot, None), final_error=error)

@@ -211,20 +211,22 @@ def test_passive_path_guess_is_dynamically_consistent(paa, paa_targets):
     ]
 
 
-def _optimal_vs_staged(name, robot, stages, target, lam, saturation, Q, R):
+def _optimal_vs_staged(name, robot, stages, target, lam, Q, R):
+    """Plan the problem, run the staged method, then track the plan with TVLQR saturated at the
+    staged method's own peak torques (equal peak torque at most, by construction)."""
     result = plan(Problem.from_yaml(PROBLEMS / f"{name}.yaml"))
     assert result.solved, result.reason
-    staged, _, _ = run_staged(robot, stages, target, 30.0, lam=lam, saturation=saturation)
+    staged, _, _ = run_staged(robot, stages, target, 30.0, lam=lam)
     traj = result.trajectory
-    ours, _ = run_tvlqr(robot, traj, target, traj.duration + 2.0, Q=Q, R=R, saturation=saturation)
+    ours, _ = run_tvlqr(robot, traj, target, traj.duration + 2.0, Q=Q, R=R, saturation=staged.max_abs_u)
     return result, staged, ours
 
 
 @pytest.mark.slow
 def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
     """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.0134 s
-    (1e-3), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.883
-    N m): within 1 mm at 2.00 s vs 11.11 s (ratio 0.18 < 0.2) at a lower peak torque; final error
+    (1e-3), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.8828
+    N m): within 1 mm at 2.00 s vs 11.11 s (ratio 0.18 < 0.2) at no higher peak torque; final error
     < 1e-3 m, M_p v below 1e-9."""
     c = AcrobotAngleConstraint.of(acrobot)
     t = acrobot_targets(c, 4.284, 1.54)
@@ -235,7 +237,6 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
         [{"joint2": t.q2}],
         target,
         1.8,
-        {"joint2": 2.883},
         [1000, 1000, 100, 100],
         0.01,
     )
@@ -251,8 +252,8 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
 def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets):
     """4.3: minimum time under 90 % of the staged method's peak torques (7.03, 1.71 N m), all
     active joints at once: T* = 2.0305 s (2e-3). Tracked with TVLQR saturated at the staged peaks
-    (7.81, 1.90 N m): within 1 mm of (1.7, -1.2) m at 2.01 s vs the staged method's 17.78 s
-    (ratio 0.113 < 0.15) at lower peak torques; final error < 1e-3 m, M_p v below 1e-9."""
+    (7.806, 1.897 N m): within 1 mm of (1.7, -1.2) m at 2.01 s vs the staged method's 17.78 s
+    (ratio 0.113 < 0.15) at no higher peak torques; final error < 1e-3 m, M_p v below 1e-9."""
     stages = [{"joint2": paa_targets.targets["joint2"]}, {"joint3": paa_targets.targets["joint3"]}]
     result, staged, ours = _optimal_vs_staged(
         "book_4_3_planar_paa",
@@ -260,7 +261,6 @@ def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets)
         stages,
         PAA_TARGET,
         1.9,
-        {"joint2": 7.81, "joint3": 1.90},
         [1000, 1000, 1000, 100, 100, 100],
         0.01,
     )

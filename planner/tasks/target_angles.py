@@ -33,17 +33,6 @@ from ..robot import Robot
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(64)
 
 
-def _ratio(robot: Robot, joint_index: int):
-    """CasADi function q -> m1j(q) / m11(q), mapped over 64 quadrature nodes (cached)."""
-    cache = robot.__dict__.setdefault("_stage_ratio_cache", {})
-    if joint_index not in cache:
-        q = ca.SX.sym("q", robot.nq)
-        M = robot.casadi.mass_matrix(q)
-        p = int(robot.passive_v[0])
-        cache[joint_index] = ca.Function("ratio", [q], [M[p, joint_index] / M[p, p]]).map(len(_NODES))
-    return cache[joint_index]
-
-
 def stage_shift(robot: Robot, q: np.ndarray, joint: str, target: float) -> float:
     """Change of the passive angle q1 [rad] when only ``joint`` moves from q[joint] to ``target``."""
     j = robot.v_index(joint)
@@ -52,14 +41,14 @@ def stage_shift(robot: Robot, q: np.ndarray, joint: str, target: float) -> float
     if travel == 0:
         return 0.0
     pieces = max(1, int(math.ceil(abs(travel) / math.pi)))
-    ratio = _ratio(robot, j)
+    ratio = _passive_row(robot, len(_NODES))  # m1j / m11 is its row j
     total = 0.0
     for k in range(pieces):
         a = start + travel * k / pieces
         b = start + travel * (k + 1) / pieces
         nodes = np.tile(np.asarray(q, dtype=float)[:, None], (1, len(_NODES)))
         nodes[j] = 0.5 * (a + b) + 0.5 * (b - a) * _NODES
-        total += 0.5 * (b - a) * float(np.asarray(ratio(nodes)).ravel() @ _WEIGHTS)
+        total += 0.5 * (b - a) * float(np.asarray(ratio(nodes))[j] @ _WEIGHTS)
     return -total
 
 
