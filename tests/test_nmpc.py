@@ -57,6 +57,15 @@ def test_bad_input_is_an_input_error(upright):
         NMPC(robot, np.zeros(4), horizon=0)
     with pytest.raises(InputError, match="unknown QP solver"):
         NMPC(robot, np.zeros(4), qpsol="quadprog")
+    for bad, field in [
+        ({"dt": float("nan")}, "dt"),
+        ({"horizon": 2.5}, "horizon"),
+        ({"u_max": [1.0, 2.0, 3.0]}, "u_max"),
+        ({"u_max": -1.0}, "u_max"),
+        ({"time_budget": 0.0}, "time_budget"),
+    ]:
+        with pytest.raises(InputError, match=field):
+            NMPC(robot, np.zeros(4), **bad)
     with pytest.raises(InputError, match="no passive joint|end point"):
         NMPCSlidingMode(robot, [1.0, 2.0, 3.0])
 

@@ -23,11 +23,14 @@ Solvers: ``sqpmethod`` in real-time iteration (one Gauss-Newton SQP step per sam
 ``qrqp``, ``osqp`` or ``hpipm``, no line search), or ``fatrop`` and ``ipopt`` solved to
 convergence. Every solve is warm-started with the previous solution shifted by the elapsed
 samples (primal and dual; the real-time iteration keeps only the constraint multipliers). The
-first solve of a run (in ``reset``, untimed) is converged: by IPOPT for the real-time iteration,
-whose full Gauss-Newton steps may diverge from a poor guess, then RTI steps until they stall.
+first solve of a run (in ``reset``, untimed) starts from IPOPT for the real-time iteration, whose
+full Gauss-Newton steps may diverge from a poor guess, then runs RTI steps until they stall (at
+most ``warmup_iterations``; the plan is used either way).
 With ``codegen=True`` the real-time iteration is generated as C as a whole (sqpmethod with
 qrqp), or the NLP's functions are (the other solvers); the library is compiled once with the
-system compiler, cached by a hash and loaded with ``casadi.external``.
+system compiler, cached by a hash and loaded with ``casadi.external``. The generated real-time
+iteration does not report its QP's status: its steps are accepted when finite, consistent with
+the measured state and within the torque bounds.
 
 The Gauss-Newton Hessian ignores the constraint curvature, which matters when the multipliers are
 large: far from the goal with the LQR terminal weight (e.g. 0.3 rad off the Acrobot's upright with
@@ -110,13 +113,37 @@ class ShootingLayout:
     def shift_multipliers(
         self, lam_x: np.ndarray, lam_g: np.ndarray, n: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Multipliers moved n stages earlier, the last stage repeated at the end."""
+        """Multipliers moved n stages earlier, the last stage repeated at the end (the multiplier
+        of the initial-state constraint x_0 - x(t) is kept as it was)."""
         X, U = self.split(lam_x)
         X, U = _shift_rows(X, n), _shift_rows(U, n)
         gaps = np.vstack([lam_g[None, : self.nx], lam_g[2 * self.nx :].reshape(self.N - 1, self.nx)])
         gaps = _shift_rows(gaps, n)
         lam_g = np.concatenate([gaps[0], lam_g[self.nx : 2 * self.nx], gaps[1:].ravel()])
         return self.join(X, U), lam_g
+
+
+def _check_discretization(what: str, horizon, dt, substeps) -> None:
+    if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
+        raise InputError(f"{what} horizon: expected a whole number of steps >= 1, got {horizon}")
+    if int(substeps) != substeps or substeps < 1:
+        raise InputError(f"{what} substeps: expected a whole number >= 1, got {substeps}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"{what} dt: expected a finite step > 0 [s], got {dt}")
+
+
+def _torque_bound(robot: Robot, u_max) -> np.ndarray:
+    """|u| bound per actuated joint [N m]: u_max (scalar or one per joint) or the effort limits."""
+    value = np.asarray(robot.effort_limit if u_max is None else u_max, dtype=float)
+    if value.ndim > 1 or (value.ndim == 1 and value.shape != (robot.nu,)):
+        raise InputError(
+            f"NMPC u_max: expected a scalar or {robot.nu} values [N m] for {robot.actuated}, "
+            f"got {value.tolist()}"
+        )
+    value = np.broadcast_to(value, (robot.nu,)).copy()
+    if np.any(np.isnan(value)) or np.any(value <= 0):
+        raise InputError(f"NMPC u_max: expected bounds > 0 [N m] for {robot.actuated}, got {value.tolist()}")
+    return value
 
 
 def _shift_rows(A: np.ndarray, n: int) -> np.ndarray:
@@ -379,10 +406,11 @@ class NMPC(Controller):
             raise InputError(f"NMPC solver: unknown solver {solver!r}; expected one of {SOLVERS}")
         if hessian not in ("gauss-newton", "exact"):
             raise InputError(f"NMPC hessian: expected 'gauss-newton' or 'exact', got {hessian!r}")
-        if horizon < 1 or dt <= 0 or substeps < 1:
-            raise InputError(
-                f"NMPC: horizon ({horizon}) and substeps ({substeps}) must be >= 1, dt ({dt} s) > 0"
-            )
+        _check_discretization("NMPC", horizon, dt, substeps)
+        if time_budget is not None and not (math.isfinite(time_budget) and time_budget > 0):
+            raise InputError(f"NMPC time_budget: expected a finite time > 0 [s] or None, got {time_budget}")
+        if solver == "sqpmethod" and qpsol not in QP_SOLVERS:
+            raise InputError(f"NMPC qpsol: unknown QP solver {qpsol!r}; expected one of {QP_SOLVERS}")
         self.robot = robot
         nx, nu, nq = robot.nx, robot.nu, robot.nq
         self.layout = layout = ShootingLayout(nx, nu, int(horizon))
@@ -449,9 +477,7 @@ class NMPC(Controller):
 
     def _bounds(self, u_max, joint_limits: bool) -> tuple[np.ndarray, np.ndarray]:
         robot, layout = self.robot, self.layout
-        umax = np.broadcast_to(
-            np.asarray(robot.effort_limit if u_max is None else u_max, dtype=float), (robot.nu,)
-        )
+        umax = _torque_bound(robot, u_max)
         x_lo, x_hi = np.full(robot.nx, -np.inf), np.full(robot.nx, np.inf)
         if joint_limits:
             lo, hi = robot.model.lowerPositionLimit.copy(), robot.model.upperPositionLimit.copy()
@@ -678,7 +704,8 @@ class NMPC(Controller):
 
     # -------------------------------------------------------------- results
     def plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """The last accepted plan: (times [s], X rows x_0..x_N, U rows u_0..u_{N-1}), or None."""
+        """The last accepted plan: (times [s], X rows x_0..x_N, U rows u_0..u_{N-1}), or None;
+        X is None when the last solve was not accepted (its states are not the plan's)."""
         if self._plan is None or self._guess is None:
             return None
         t_plan, U = self._plan
@@ -746,11 +773,7 @@ class NMPCSlidingMode(Controller):
             raise InputError(
                 f"NMPC + sliding mode target: expected a finite end point (x, y) [m], got {target.tolist()}"
             )
-        if horizon < 1 or dt <= 0 or substeps < 1:
-            raise InputError(
-                f"NMPC + sliding mode: horizon ({horizon}) and substeps ({substeps}) must be >= 1, "
-                f"dt ({dt} s) > 0"
-            )
+        _check_discretization("NMPC + sliding mode", horizon, dt, substeps)
         self.robot, self.target, self.frame = robot, target, frame
         self.fid = robot.frame_index(frame)
         self.N, self.dt = int(horizon), float(dt)
@@ -784,7 +807,7 @@ class NMPCSlidingMode(Controller):
             },
         }
         self.solver = ca.nlpsol("nmpc_plan", "ipopt", {"x": w, "p": x_now, "f": f, "g": g}, options)
-        umax = np.broadcast_to(np.asarray(robot.effort_limit if u_max is None else u_max, dtype=float), (nu,))
+        umax = _torque_bound(robot, u_max)
         X_lo, X_hi = np.full((self.N + 1, nx), -np.inf), np.full((self.N + 1, nx), np.inf)
         self.lbw = layout.join(X_lo, np.tile(-umax, (self.N, 1)))
         self.ubw = layout.join(X_hi, np.tile(umax, (self.N, 1)))
@@ -883,7 +906,7 @@ class NMPCSlidingMode(Controller):
             status=status,
             success=bool(usable),
             fallback=not usable,
-            fallback_kind="" if usable else "previous plan",
+            fallback_kind="" if usable else ("previous plan" if self._guess is not None else "hold"),
             end_error=float(np.linalg.norm(end - self.target)),
         )
 

@@ -272,6 +272,10 @@ class OCPSolver:
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
             guess = solution.as_guess("refinement")
             refined = self.solve(guess, fractions, warm=True)
+            if not refined.success:  # the near-optimum settings can fail where a cold start does not
+                refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals (warm)".strip()
+                steps += refined.steps
+                refined = self.solve(guess, fractions)
             refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals".strip()
             if not refined.success:
                 steps += refined.steps
