@@ -19,11 +19,10 @@ Columns
 from __future__ import annotations
 
 import os
-import statistics
 import tempfile
-import time
 
 import pinocchio as pin
+from _common import median_time, print_table
 
 ROBOTS = [
     "spong_acrobot",
@@ -38,15 +37,6 @@ ROBOTS = [
     "example-robot-data:panda",
 ]
 N_MAP = 2000
-
-
-def median_time(fn, repeat: int) -> float:
-    samples = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return statistics.median(samples)
 
 
 def main() -> None:
@@ -99,10 +89,7 @@ def main() -> None:
         "codegen / pin.aba",
         "py call codegen / pin.aba [us]",
     ]
-    print("| " + " | ".join(header) + " |")
-    print("|" + "---|" * len(header))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
+    print_table(header, rows)
 
 
 if __name__ == "__main__":

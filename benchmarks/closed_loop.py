@@ -13,22 +13,12 @@ once here (not timed) as its verify section says. Columns, medians over repeats:
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
+from _common import median_time
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def median_time(fn, repeat: int) -> float:
-    samples = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return statistics.median(samples)
 
 
 def main() -> None:

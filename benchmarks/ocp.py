@@ -19,6 +19,7 @@ import statistics
 from pathlib import Path
 
 import numpy as np
+from _common import print_table
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ["spong_acrobot_min_time", "book_3_2_rewinding_acrobot", "book_3_1_pendubot_swing_up"]
@@ -94,10 +95,7 @@ def main() -> None:
         "build + solve [s]",
         "solve/N vs N=40",
     ]
-    print("| " + " | ".join(header) + " |")
-    print("|" + "---|" * len(header))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
+    print_table(header, rows)
 
 
 if __name__ == "__main__":

@@ -44,44 +44,52 @@ def compile_function(function: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS
     Returns:
         The compiled function, or ``function`` itself with a warning if no compiler works.
     """
+    library = compile_library([function], function.name(), flags, what=function.name())
+    return function if library is None else ca.external(function.name(), str(library))
+
+
+def compile_library(
+    functions: Sequence[ca.Function], name: str, flags: Sequence[str] = DEFAULT_FLAGS, *, what: str = ""
+) -> Path | None:
+    """Generate C for ``functions`` (one source file), compile it into ``lib<name>.so`` once and
+    cache it under the planner cache, keyed by a hash of the source, the compiler, the flags and
+    the CasADi version. Returns the library's path, or None with a warning if no compiler works
+    (``what`` names the functions in the warning)."""
+    what = what or name
     cc = compiler()
     if cc is None:
-        warnings.warn(
-            "no C compiler found: using the interpreted CasADi function", RuntimeWarning, stacklevel=2
-        )
-        return function
-    name = function.name()
-    key = hashlib.sha256("\0".join([function.serialize(), cc, *flags, ca.__version__]).encode()).hexdigest()[
-        :32
-    ]
-    directory = cache_dir().parent / "codegen" / key
-    library = directory / f"lib{name}.so"
-    if not library.is_file():
+        warnings.warn(f"no C compiler found: using the interpreted {what}", RuntimeWarning, stacklevel=3)
+        return None
+    root = cache_dir().parent / "codegen"
+    root.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=root) as tmp:
+        source = Path(tmp) / f"{name}.c"
+        generator = ca.CodeGenerator(source.name, {"with_header": False})
+        for function in functions:
+            generator.add(function)
+        generator.generate(tmp + os.sep)
+        key = hashlib.sha256(
+            source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()
+        ).hexdigest()[:32]
+        library = root / key / f"lib{name}.so"
+        if library.is_file():
+            return library
+        partial = Path(tmp) / library.name
         try:
-            _build(function, cc, flags, directory, library)
+            subprocess.run(
+                [cc, *flags, "-fPIC", "-shared", "-o", str(partial), str(source), "-lm"],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
         except (OSError, subprocess.CalledProcessError) as exc:
             detail = getattr(exc, "stderr", "") or str(exc)
             warnings.warn(
-                f"compiling {name} failed ({detail.strip()[:300]}): using the interpreted function",
+                f"compiling {what} failed ({detail.strip()[:300]}): using the interpreted {what}",
                 RuntimeWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
-            return function
-    return ca.external(name, str(library))
-
-
-def _build(function: ca.Function, cc: str, flags: Sequence[str], directory: Path, library: Path) -> None:
-    directory.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=directory) as tmp:
-        source = f"{function.name()}.c"
-        generator = ca.CodeGenerator(source, {"with_header": False})
-        generator.add(function)
-        generator.generate(tmp + os.sep)
-        partial = Path(tmp) / library.name
-        subprocess.run(
-            [cc, *flags, "-fPIC", "-shared", "-o", str(partial), str(Path(tmp) / source), "-lm"],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
+            return None
+        library.parent.mkdir(parents=True, exist_ok=True)
         os.replace(partial, library)  # atomic: a concurrent build never sees half a library
+    return library

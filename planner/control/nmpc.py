@@ -45,11 +45,7 @@ has one row per solve: solve time, iterations, status, whether and which fallbac
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import subprocess
-import tempfile
 import time
 import warnings
 from collections.abc import Sequence
@@ -60,8 +56,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._bridge import cache_dir
-from ..codegen import compile_function, compiler
+from ..codegen import compile_function, compile_library, compiler
 from ..errors import InputError
 from ..robot import Robot
 from ..trajectory import Trajectory
@@ -285,46 +280,8 @@ def compile_nlp_functions(solver: ca.Function, flags: Sequence[str] = CODEGEN_FL
     """The functions an NLP solver evaluates (its oracle and derivatives) generated as C, compiled
     into one library (cached by a hash of the source) for ``casadi.nlpsol(name, solver, library)``.
     None, with a warning, without a working compiler."""
-    cc = compiler()
-    if cc is None:
-        warnings.warn(
-            "no C compiler found: using the interpreted NLP functions", RuntimeWarning, stacklevel=2
-        )
-        return None
-    generator = ca.CodeGenerator("nlp.c", {"with_header": False})
-    generator.add(solver.oracle())
-    for name in solver.get_function():
-        generator.add(solver.get_function(name))
-    root = cache_dir().parent / "codegen"
-    root.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=root) as tmp:
-        generator.generate(tmp + os.sep)
-        source = Path(tmp) / "nlp.c"
-        key = hashlib.sha256(
-            source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()
-        ).hexdigest()[:32]
-        library = root / key / "libnlp.so"
-        if library.is_file():
-            return library
-        partial = Path(tmp) / "libnlp.so"
-        try:
-            subprocess.run(
-                [cc, *flags, "-fPIC", "-shared", "-o", str(partial), str(source), "-lm"],
-                check=True,
-                capture_output=True,
-                text=True,
-            )
-        except (OSError, subprocess.CalledProcessError) as exc:
-            detail = getattr(exc, "stderr", "") or str(exc)
-            warnings.warn(
-                f"compiling the NLP functions failed ({detail.strip()[:300]}): using the interpreted ones",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            return None
-        library.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(partial, library)  # atomic: a concurrent build never sees half a library
-    return library
+    functions = [solver.oracle()] + [solver.get_function(name) for name in solver.get_function()]
+    return compile_library(functions, "nlp", flags, what="NLP functions")
 
 
 # ------------------------------------------------------------------------------ the controller

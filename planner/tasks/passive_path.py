@@ -87,16 +87,13 @@ def passive_path(
 
     model, data = robot.model, robot.model.createData()
     q0, v0 = x0[:nq], x0[nq:]
-    M0 = pin.crba(model, data, q0)
-    M0 = np.triu(M0) + np.triu(M0, 1).T
-    momentum = M0[p] @ v0
+    momentum = robot.mass_matrix_numeric(q0)[p] @ v0
 
     def config(t: float, qp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qa, va, _ = active(t)
         q = q0.copy()
         q[a], q[p] = qa, qp
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = robot.mass_matrix_numeric(q)
         vp = np.linalg.solve(M[np.ix_(p, p)], momentum - M[np.ix_(p, a)] @ va)
         v = np.zeros(robot.nv)
         v[a], v[p] = va, vp
@@ -121,7 +118,7 @@ def passive_path(
         # passive accelerations from the passive rows: M_pp a_p = tau_p - (M_pa a_a + h_p)
         rest = pin.rnea(model, data, q, v, acc) - robot.passive_torque_numeric(q, v)
         acc[p] = np.linalg.solve(M[np.ix_(p, p)], -rest[p])
-        tau = pin.rnea(model, data, q, v, acc) - robot.passive_torque_numeric(q, v)
+        tau = rest + M[:, p] @ acc[p]  # rnea is affine in the accelerations
         Q.append(q)
         V.append(v)
         A.append(acc)

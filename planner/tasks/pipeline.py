@@ -21,7 +21,7 @@ from ..ocp import SolverSettings, make_transcription
 from ..ocp.guess import Guess, from_trajectory, linear
 from ..ocp.search import SearchResult, multistart
 from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
-from ..problem import Problem
+from ..problem import Problem, TranscriptionSpec
 from ..robot import Robot
 from ..sim.plant import Plant
 from ..trajectory import Trajectory, Verification, piecewise_constant, verify
@@ -200,6 +200,22 @@ def _simulation_guess(problem: Problem, task: TaskOCP) -> Guess:
     return from_trajectory(traj, task.ocp.nu, f"simulation ({spec.controller})")
 
 
+def refine_mesh(solver: OCPSolver, solution: OCPSolution, tr: TranscriptionSpec) -> OCPSolution:
+    """Mesh refinement as the problem's transcription section asks (``tr.mesh_refinement`` set),
+    with the local error order of the transcription (collocation: its degree; Hermite-Simpson: 3;
+    RK4 shooting: 4)."""
+    mr = tr.mesh_refinement
+    order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
+    return solver.refine(
+        solution,
+        mr.tolerance,
+        max_rounds=mr.max_rounds,
+        max_intervals=mr.max_intervals,
+        samples=mr.samples_per_interval,
+        order=order,
+    )
+
+
 def make_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
     """The robot trajectory of an OCP solution (slack controls dropped)."""
     robot = task.robot
@@ -326,19 +342,8 @@ def plan(problem: Problem, *, progress: bool = False, log=None) -> PlanResult:
         solve_from(linear(task.x0_guess, task.xT_guess, ocp.T or ocp.T_guess, ocp.nu))
     solution, winner = best
     if solution.success and tr.mesh_refinement is not None:
-        mr = tr.mesh_refinement
-        say(f"mesh refinement to {mr.tolerance:g} N m ...")
-        order = (
-            tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
-        )
-        solution = solver.refine(
-            solution,
-            mr.tolerance,
-            max_rounds=mr.max_rounds,
-            max_intervals=mr.max_intervals,
-            samples=mr.samples_per_interval,
-            order=order,
-        )
+        say(f"mesh refinement to {tr.mesh_refinement.tolerance:g} N m ...")
+        solution = refine_mesh(solver, solution, tr)
         say(f"  {solution.disc.N} intervals, T = {solution.T:.6g} s")
 
     trajectory = make_trajectory(task, solution)

@@ -28,6 +28,7 @@ from ..ocp.solve import OCPSolution, OCPSolver, uniform_fractions
 from ..problem import Problem
 from ..trajectory import Trajectory, Verification, verify
 from .build import TaskOCP, build_ocp, load_robot
+from .pipeline import refine_mesh
 
 
 def with_torque_states(task: TaskOCP, rate_weight: float) -> OCP:
@@ -134,18 +135,7 @@ def smooth_rest_to_rest(
     )
     solution = solver.solve(start, uniform_fractions(tr.intervals))
     if solution.success and tr.mesh_refinement is not None:
-        mr = tr.mesh_refinement
-        order = (
-            tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
-        )
-        solution = solver.refine(
-            solution,
-            mr.tolerance,
-            max_rounds=mr.max_rounds,
-            max_intervals=mr.max_intervals,
-            samples=mr.samples_per_interval,
-            order=order,
-        )
+        solution = refine_mesh(solver, solution, tr)
     pp = solution.state_pp()
     trajectory = Trajectory(
         PPoly(pp.c[:, :, :nx], pp.x),
