@@ -118,7 +118,7 @@ def passive_path(
         # passive accelerations from the passive rows: M_pp a_p = tau_p - (M_pa a_a + h_p)
         rest = pin.rnea(model, data, q, v, acc) - robot.passive_torque_numeric(q, v)
         acc[p] = np.linalg.solve(M[np.ix_(p, p)], -rest[p])
-        tau = rest + M[:, p] @ acc[p]  # rnea is affine in the accelerations
+        tau = pin.rnea(model, data, q, v, acc) - robot.passive_torque_numeric(q, v)
         Q.append(q)
         V.append(v)
         A.append(acc)
