@@ -27,12 +27,12 @@ def main() -> None:
     args = parser.parse_args()
 
     from planner.control import TVLQR
+    from planner.planning import plan_reference
     from planner.problem import Problem
     from planner.sim import Plant, simulate
-    from planner.study import plan_for_study
 
     problem = Problem.from_yaml(ROOT / "problems" / "spong_acrobot_min_time.yaml")
-    planned = plan_for_study(problem)
+    planned = plan_reference(problem)
     robot = planned.robot
     traj = planned.trajectory
     spec = problem.verify.tvlqr

@@ -51,14 +51,15 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="closed-loop time [s]")
     args = parser.parse_args()
 
-    from planner.control import NMPC, timing_summary
+    from planner.control import NMPC
     from planner.control.base import wrap_angles
+    from planner.metrics import timing_summary
+    from planner.planning import plan_reference
     from planner.problem import Problem
     from planner.sim import simulate
-    from planner.study import plan_for_study
 
     problem = Problem.from_yaml(ROOT / "problems" / "nmpc_spong_tracking.yaml")
-    planned = plan_for_study(problem)
+    planned = plan_reference(problem)
     robot, traj = planned.robot, planned.trajectory
     spec = problem.verify.nmpc
     x0 = np.array([np.pi, 0.0, 0.0, 0.0])

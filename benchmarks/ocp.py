@@ -34,13 +34,13 @@ def main() -> None:
     parser.add_argument("--problems", nargs="*", default=PROBLEMS)
     args = parser.parse_args()
 
+    from planner.guesses.rewinding import rewinding
     from planner.ocp import SolverSettings, make_transcription
     from planner.ocp.guess import from_trajectory, linear
     from planner.ocp.solve import OCPSolver, uniform_fractions
+    from planner.planning import continuation_schedule
     from planner.problem import Problem
-    from planner.tasks.build import build_ocp, load_robot
-    from planner.tasks.pipeline import continuation_schedule
-    from planner.tasks.rewinding import rewinding
+    from planner.tasks import build_ocp, load_robot
 
     rows = []
     for name in args.problems:

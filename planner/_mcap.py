@@ -82,9 +82,9 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
     return write_atomic(path, fill)
 
 
-def read(path: Path):
-    from .trajectory import Trajectory
-
+def read(path: Path) -> dict:
+    """The samples of a file written by :func:`write`: joint and actuated names, and the arrays
+    t, q, v, a, u, tau (one row per message)."""
     if not path.is_file():
         raise InputError(f"MCAP file '{path}' does not exist")
     joints: list[dict] = []
@@ -95,21 +95,17 @@ def read(path: Path):
             (joints if channel.topic == "/joint_states" else torques).append(record)
     if len(joints) < 2 or len(torques) != len(joints):
         raise InputError(f"MCAP file '{path}': expected matching /joint_states and /torques messages")
-    names, actuated = joints[0]["name"], torques[0]["actuated"]
-    B = np.zeros((len(names), len(actuated)))
-    for k, name in enumerate(actuated):
-        B[names.index(name), k] = 1.0
-    return Trajectory.from_samples(
-        np.array([m["t"] for m in joints]),
-        np.array([m["position"] for m in joints]),
-        np.array([m["velocity"] for m in joints]),
-        np.array([m["acceleration"] for m in joints]),
-        np.array([m["u"] for m in torques]).reshape(len(torques), len(actuated)),
-        tau=np.array([m["effort"] for m in torques]),
-        joint_names=names,
-        actuated=actuated,
-        B=B,
-    )
+    actuated = torques[0]["actuated"]
+    return {
+        "joint_names": joints[0]["name"],
+        "actuated": actuated,
+        "t": np.array([m["t"] for m in joints]),
+        "q": np.array([m["position"] for m in joints]),
+        "v": np.array([m["velocity"] for m in joints]),
+        "a": np.array([m["acceleration"] for m in joints]),
+        "u": np.array([m["u"] for m in torques]).reshape(len(torques), len(actuated)),
+        "tau": np.array([m["effort"] for m in torques]),
+    }
 
 
 def read_metadata(path: Path) -> dict[str, dict[str, str]]:

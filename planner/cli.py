@@ -63,21 +63,38 @@ def _load_problem(path: str):
     return Problem.from_yaml(path)
 
 
+def _override(problem, field: str, value) -> None:
+    """Set a problem field from the command line, validated like the file (exit 2 if invalid)."""
+    from pydantic import ValidationError
+
+    from .errors import ProblemError
+
+    *parents, name = field.split(".")
+    model = problem
+    for parent in parents:
+        model = getattr(model, parent)
+    try:
+        setattr(model, name, value)
+    except ValidationError as exc:
+        message = exc.errors()[0]["msg"]
+        raise ProblemError(f"{problem.path or 'problem'}: --{name}: {message}, got {value!r}") from None
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     from .output import write_outputs
-    from .tasks import plan
+    from .planning import plan
 
     problem = _load_problem(args.problem)
     if args.intervals is not None:
-        problem.transcription.intervals = args.intervals
+        _override(problem, "transcription.intervals", args.intervals)
     if args.solver is not None:
-        problem.solver.name = args.solver
+        _override(problem, "solver.name", args.solver)
     console = _stderr_console(args.quiet)
     live = not args.quiet and sys.stderr.isatty()
     result = plan(problem, progress=live, log=lambda msg: console.print(msg))
     out = Path(args.out) if args.out else Path("results") / problem.name
-    write_outputs(result, out)
     summary = result.summary()
+    write_outputs(result, out, summary)
     line = (
         f"{result.status}: {problem.name}, T = {summary['final_time']:.6g} s, cost = {summary['cost']:.6g}, "
         f"passive residual {summary['max_passive_residual']:.1e} N m -> {out}"
@@ -172,13 +189,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from ._atomic import write_atomic
-    from .study import run_study
-    from .trajectory import json_dumps
+    from ._json import json_dumps
+    from .robustness import robustness
 
     problem = _load_problem(args.problem)
     console = _stderr_console(args.quiet)
     console.print(f"planning the reference of {problem.name} ...")
-    study = run_study(
+    study = robustness(
         problem,
         controllers=args.controllers,
         case_sets=args.cases,
@@ -201,10 +218,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .output import write_simulation
-    from .study import run_study
+    from .robustness import robustness
 
     problem = _load_problem(args.problem)
-    study = run_study(problem, controllers=[args.controller], case_sets=["nominal"], progress=False)
+    study = robustness(problem, controllers=[args.controller], case_sets=["nominal"], progress=False)
     run = study.runs[0]
     out = Path(args.out) if args.out else Path("results") / f"{problem.name}_{args.controller}"
     write_simulation(run, study.robot, out)

@@ -93,3 +93,11 @@ def compile_library(
         library.parent.mkdir(parents=True, exist_ok=True)
         os.replace(partial, library)  # atomic: a concurrent build never sees half a library
     return library
+
+
+def compile_nlp_functions(solver: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS) -> Path | None:
+    """The functions an NLP solver evaluates (its oracle and derivatives) generated as C, compiled
+    into one library (cached by a hash of the source) for ``casadi.nlpsol(name, solver, library)``.
+    None, with a warning, without a working compiler."""
+    functions = [solver.oracle()] + [solver.get_function(name) for name in solver.get_function()]
+    return compile_library(functions, "nlp", flags, what="NLP functions")

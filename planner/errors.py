@@ -2,7 +2,8 @@
 
 Every failure caused by what a user wrote (a URDF, a problem file, an argument) raises an
 :class:`InputError` whose message names the offending file, field or joint and says what was
-expected. The CLI turns these into exit code 2 and one line on stderr.
+expected. The CLI turns these into exit code 2 and one line on stderr. A method that ran on valid
+input and found no solution raises :class:`PlanningError` (exit code 1).
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ class RobotError(InputError):
 
 class ProblemError(InputError):
     """A planning problem (YAML file or its Python model) is invalid."""
+
+
+class PlanningError(PlannerError):
+    """A method ran on valid input and found no solution (the CLI exits 1, not 2)."""
 
 
 class BridgeError(PlannerError):

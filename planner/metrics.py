@@ -11,18 +11,24 @@
   normalizations (below).
 
 Plus: the final state error |wrap(x_end - x_goal)| and the settling time into a tolerance.
-Sums use left endpoints, as theirs do.
+Sums use left endpoints, as theirs do. :func:`timing_summary` gives the solve-time statistics of
+an online controller's log (NMPC).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from .control.base import wrap_angles
 from .robot import Robot
+
+if TYPE_CHECKING:
+    from .control.base import ControllerLog
 
 REALAIGYM_WEIGHTS = {
     "swingup_time": 0.2,
@@ -149,3 +155,26 @@ def scores(
 def scores_of(result, robot: Robot, x_goal: np.ndarray | None = None, **kwargs) -> Scores:
     """Scores of a :class:`planner.sim.SimulationResult` (true states, applied torques)."""
     return scores(robot, result.t, result.x, result.applied, x_goal, **kwargs)
+
+
+def timing_summary(log: ControllerLog) -> dict[str, float]:
+    """Median, p99 and max solve time [s] of a log with a ``solve_time`` column, and the fraction
+    of samples applied from a fallback."""
+    times = log.column("solve_time")
+    times = times[np.isfinite(times)]
+    fallback = log.column("fallback")
+    if len(times) == 0:
+        return {
+            "samples": 0,
+            "median": math.nan,
+            "p99": math.nan,
+            "max": math.nan,
+            "fallback_fraction": math.nan,
+        }
+    return {
+        "samples": len(times),
+        "median": float(np.median(times)),
+        "p99": float(np.percentile(times, 99)),
+        "max": float(np.max(times)),
+        "fallback_fraction": float(np.mean(fallback.astype(float))) if len(fallback) else 0.0,
+    }

@@ -10,18 +10,19 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._atomic import write_atomic
-from .trajectory import json_dumps
+from ._json import json_dumps
 
 TRAJECTORY_FILES = ("trajectory.csv", "trajectory.mcap", "rewinding.csv")
 
 
-def write_outputs(result, directory: str | Path) -> dict[str, Path]:
-    """Write a :class:`planner.tasks.PlanResult` into ``directory``; returns the paths by name."""
+def write_outputs(result, directory: str | Path, summary: dict | None = None) -> dict[str, Path]:
+    """Write a :class:`planner.planning.PlanResult` into ``directory`` (``summary``: its
+    :meth:`~planner.planning.PlanResult.summary`, when the caller has it); returns the paths by name."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     problem = result.problem
     spec = problem.outputs
-    summary = result.summary()
+    summary = result.summary() if summary is None else summary
     written: dict[str, Path] = {}
     if result.solved and result.trajectory is not None:
         traj = result.trajectory
@@ -53,7 +54,7 @@ def write_outputs(result, directory: str | Path) -> dict[str, Path]:
 
 
 def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
-    """Write one closed-loop run (:class:`planner.study.Run`): closed_loop.csv, .mcap, the
+    """Write one closed-loop run (:class:`planner.closed_loop.Run`): closed_loop.csv, .mcap, the
     controller log (controller_log.csv), scores.json and plots."""
     import csv
     import io

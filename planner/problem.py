@@ -34,6 +34,7 @@ from pydantic import (
 )
 
 from .errors import ProblemError
+from .options import NMPC_SOLVERS, QP_SOLVERS, NMPCOptions, NMPCSlidingModeOptions
 
 # ---------------------------------------------------------------------------- expressions
 _OPS = {
@@ -93,7 +94,10 @@ Number = Annotated[float, BeforeValidator(_number)]
 
 
 class StrictModel(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, validate_default=True, validate_assignment=True
+    )
+    """Assignments (CLI overrides, scaled copies) are validated like the file."""
 
 
 # ---------------------------------------------------------------------------- robot
@@ -144,6 +148,15 @@ class RobotSpec(StrictModel):
     all_joints: JointOptions | None = Field(
         None, description="options applied to every joint (joints override)"
     )
+
+    def joint_option(self, joint: str, option: str):
+        """The value of a joint option for one joint: ``joints.<joint>`` overrides
+        ``all_joints``; None where neither sets it."""
+        spec = self.joints.get(joint)
+        value = getattr(spec, option) if spec is not None else None
+        if value is None and self.all_joints is not None:
+            value = getattr(self.all_joints, option)
+        return value
 
 
 # ---------------------------------------------------------------------------- task
@@ -523,44 +536,67 @@ class SlidingModeSpec(StrictModel):
     r: Number = Field(0.6, gt=0, lt=1, description="reaching exponent [-]")
 
 
-class NMPCSpec(StrictModel):
-    """Nonlinear MPC tracking the reference (:class:`planner.control.NMPC`)."""
+_NMPC = NMPCOptions()
+_NMPC_FTSM = NMPCSlidingModeOptions()
 
-    horizon: int = Field(25, ge=1, description="shooting steps N [-]")
-    dt: Number = Field(0.02, gt=0, description="shooting step and re-solve period [s]")
-    substeps: int = Field(2, ge=1, description="RK4 steps per shooting step [-]")
+
+class NMPCSpec(StrictModel):
+    """Nonlinear MPC tracking the reference (:class:`planner.control.NMPC`, defaults from
+    :class:`planner.control.NMPCOptions`)."""
+
+    horizon: int = Field(_NMPC.horizon, ge=1, description="shooting steps N [-]")
+    dt: Number = Field(_NMPC.dt, gt=0, description="shooting step and re-solve period [s]")
+    substeps: int = Field(_NMPC.substeps, ge=1, description="RK4 steps per shooting step [-]")
     Q: list[Number] | Number | None = Field(
-        None,
+        _NMPC.Q,
         description="state weights, diagonal (default: 10 per angle, 1 per velocity) [1/rad^2, 1/(rad/s)^2]",
     )
-    R: list[Number] | Number = Field(0.1, description="torque weights, diagonal [1/(N m)^2]")
-    solver: Literal["sqpmethod", "fatrop", "ipopt"] = Field("sqpmethod", description="NLP solver [-]")
-    qpsol: Literal["qrqp", "osqp", "hpipm"] = Field("qrqp", description="QP solver of sqpmethod [-]")
-    rti: bool = Field(True, description="sqpmethod: one SQP step per sample (real-time iteration) [-]")
-    max_iterations: int = Field(100, ge=1, description="iteration cap of the converging solvers [-]")
+    R: list[Number] | Number = Field(_NMPC.R, description="torque weights, diagonal [1/(N m)^2]")
+    solver: Literal[NMPC_SOLVERS] = Field(_NMPC.solver, description="NLP solver [-]")
+    qpsol: Literal[QP_SOLVERS] = Field(_NMPC.qpsol, description="QP solver of sqpmethod [-]")
+    rti: bool = Field(_NMPC.rti, description="sqpmethod: one SQP step per sample (real-time iteration) [-]")
+    max_iterations: int = Field(
+        _NMPC.max_iterations, ge=1, description="iteration cap of the converging solvers [-]"
+    )
     codegen: bool = Field(
-        True, description="generate and compile C for the solver (falls back if no compiler) [-]"
+        _NMPC.codegen, description="generate and compile C for the solver (falls back if no compiler) [-]"
     )
     time_budget: Number | None = Field(
-        None, gt=0, description="a slower solve is not applied (default: none) [s]"
+        _NMPC.time_budget, gt=0, description="a slower solve is not applied (default: none) [s]"
     )
+
+    def options(self) -> NMPCOptions:
+        """These settings as the controller's options (the fields not in the schema at their
+        defaults)."""
+        return NMPCOptions(**self.model_dump())
 
 
 class NMPCSlidingModeSpec(StrictModel):
-    """Book 4.6: NMPC plans toward task.final.end_effector online, FTSM (verify.ftsm) tracks it."""
+    """Book 4.6: NMPC plans toward task.final.end_effector online, FTSM (verify.ftsm) tracks it
+    (:class:`planner.control.NMPCSlidingMode`, defaults from
+    :class:`planner.control.NMPCSlidingModeOptions`)."""
 
-    horizon: int = Field(20, ge=1, description="shooting steps N [-]")
-    dt: Number = Field(0.1, gt=0, description="shooting step [s]")
-    replan: Number | None = Field(None, gt=0, description="re-planning period (default dt) [s]")
-    end_weight: Number = Field(1e4, ge=0, description="terminal weight on the end-point error [1/m^2]")
-    stage_weight: Number = Field(10.0, ge=0, description="stage weight on the end-point error [1/(m^2 s)]")
+    horizon: int = Field(_NMPC_FTSM.horizon, ge=1, description="shooting steps N [-]")
+    dt: Number = Field(_NMPC_FTSM.dt, gt=0, description="shooting step [s]")
+    replan: Number | None = Field(_NMPC_FTSM.replan, gt=0, description="re-planning period (default dt) [s]")
+    end_weight: Number = Field(
+        _NMPC_FTSM.end_weight, ge=0, description="terminal weight on the end-point error [1/m^2]"
+    )
+    stage_weight: Number = Field(
+        _NMPC_FTSM.stage_weight, ge=0, description="stage weight on the end-point error [1/(m^2 s)]"
+    )
     velocity_weight: Number = Field(
-        100.0, ge=0, description="terminal weight on the joint velocities [s^2/rad^2]"
+        _NMPC_FTSM.velocity_weight, ge=0, description="terminal weight on the joint velocities [s^2/rad^2]"
     )
-    R: Number = Field(0.01, gt=0, description="torque weight [1/(N^2 m^2 s)]")
+    R: Number = Field(_NMPC_FTSM.R, gt=0, description="torque weight [1/(N^2 m^2 s)]")
     u_max: Number | None = Field(
-        None, gt=0, description="torque bound of the plan (default: the effort limits) [N m]"
+        _NMPC_FTSM.u_max, gt=0, description="torque bound of the plan (default: the effort limits) [N m]"
     )
+
+    def options(self, frame: str, ftsm: dict[str, float] | None = None) -> NMPCSlidingModeOptions:
+        """These settings as the controller's options, with the target's ``frame`` and the
+        tracker's gains ``ftsm`` (the fields not in the schema at their defaults)."""
+        return NMPCSlidingModeOptions(**self.model_dump(), frame=frame, ftsm=ftsm)
 
 
 ControllerName = Literal[

@@ -214,6 +214,33 @@ class Robot:
             gravity=_gravity_vector(gravity),
         )
 
+    def with_options(
+        self, actuated: Iterable[str] | None = None, **joint_options: float | Mapping[str, float]
+    ) -> Robot:
+        """This robot with another actuation and/or joint options (as in :meth:`from_urdf`), on a
+        copy of the same Pinocchio model: the URDF is not parsed again."""
+        if self._locked:
+            raise RobotError("with_options: set the actuation and joint options before locking joints")
+        if actuated is None:
+            actuated = self.actuated
+        else:
+            actuated = [actuated] if isinstance(actuated, str) else list(actuated)
+            for joint in actuated:
+                if joint not in self.joint_names:
+                    raise RobotError(f"actuated: unknown joint '{joint}'; joints are {self.joint_names}")
+            if len(set(actuated)) != len(actuated):
+                raise RobotError(f"actuated: joint listed twice in {actuated}")
+        model = self.model.copy()
+        joints = _apply_joint_options(dict(self.joints), joint_options, model)
+        return Robot(
+            name=self.name,
+            urdf_xml=self.urdf_xml,
+            model=model,
+            actuated=actuated,
+            joints=joints,
+            gravity=self.gravity,
+        )
+
     def locked(self, joints: str | Sequence[str], at: float | Sequence[float] = 0.0) -> Robot:
         """This robot with ``joints`` locked (a brake) at the angles ``at`` [rad].
 
@@ -335,7 +362,8 @@ class Robot:
         fc, s = ca.DM(self._friction), ca.DM(self._sharpness)
         return -k * (q - q0) - d * v - fc * ca.tanh(s * v)
 
-    def _require_nq_equals_nv(self, what: str) -> None:
+    def require_nq_equals_nv(self, what: str) -> None:
+        """Raise a RobotError naming ``what`` unless q and v have the same size."""
         if self.nq != self.nv:
             raise RobotError(
                 f"{what} needs nq == nv; robot '{self.name}' has nq={self.nq}, nv={self.nv} "
@@ -346,7 +374,7 @@ class Robot:
     def dynamics(self) -> ca.Function:
         """``state_derivative(x, u) -> xdot`` as an SX ``casadi.Function``."""
         if self._dynamics is None:
-            self._require_nq_equals_nv("state_derivative")
+            self.require_nq_equals_nv("state_derivative")
             x = ca.SX.sym("x", self.nx)
             u = ca.SX.sym("u", self.nu)
             q, v = x[: self.nq], x[self.nq :]

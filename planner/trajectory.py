@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import PPoly
 
+from . import _mcap
 from ._atomic import write_atomic
+from ._json import json_dumps  # noqa: F401  (its former home)
 from .errors import InputError
 
 PassiveTorque = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -116,6 +117,34 @@ class Trajectory:
             B=B,
             passive_torque=passive_torque,
             tau_samples=tau_samples,
+        )
+
+    @classmethod
+    def of_robot(
+        cls,
+        robot,
+        t: np.ndarray,
+        q: np.ndarray,
+        v: np.ndarray,
+        a: np.ndarray,
+        u: np.ndarray,
+        *,
+        passive_torque: bool = True,
+        control_hold: bool = False,
+    ) -> Trajectory:
+        """:meth:`from_samples` with the robot's joint names, actuation and (with
+        ``passive_torque``) joint-space passive forces."""
+        return cls.from_samples(
+            t,
+            q,
+            v,
+            a,
+            u,
+            joint_names=robot.joint_names,
+            actuated=robot.actuated,
+            B=robot.B,
+            passive_torque=robot.passive_torque_numeric if passive_torque else None,
+            control_hold=control_hold,
         )
 
     # ---------------------------------------------------------------- evaluation
@@ -228,10 +257,6 @@ class Trajectory:
         def cols(prefix: str, names: list[str]) -> np.ndarray:
             return data[:, [col[f"{prefix}_{n}"] for n in names]] if names else np.zeros((len(data), 0))
 
-        if B is None:
-            B = np.zeros((len(joints), len(actuated)))
-            for k, name in enumerate(actuated):
-                B[joints.index(name), k] = 1.0
         return cls.from_samples(
             data[:, col["t"]],
             cols("q", joints),
@@ -241,7 +266,7 @@ class Trajectory:
             tau=cols("tau", joints),
             joint_names=joints,
             actuated=actuated,
-            B=B,
+            B=selection_matrix(joints, actuated) if B is None else B,
         )
 
     def to_mcap(
@@ -252,15 +277,25 @@ class Trajectory:
     ) -> Path:
         """Write JSON messages (JSON schemas) on ``/joint_states`` and ``/torques``, one per
         sample, with ``metadata`` records (name -> string map), atomically."""
-        from . import _mcap
 
         return _mcap.write(self, Path(path), self.knots if times is None else times, metadata or {})
 
     @classmethod
     def from_mcap(cls, path: str | Path) -> Trajectory:
-        from . import _mcap
+        """Read a trajectory written by :meth:`to_mcap`."""
 
-        return _mcap.read(Path(path))
+        d = _mcap.read(Path(path))
+        return cls.from_samples(
+            d["t"],
+            d["q"],
+            d["v"],
+            d["a"],
+            d["u"],
+            tau=d["tau"],
+            joint_names=d["joint_names"],
+            actuated=d["actuated"],
+            B=selection_matrix(d["joint_names"], d["actuated"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -357,14 +392,9 @@ def piecewise_constant(breaks: np.ndarray, values: np.ndarray) -> PPoly:
     return PPoly(np.asarray(values, dtype=float)[None], np.asarray(breaks, dtype=float))
 
 
-def json_dumps(obj) -> str:
-    """JSON with NumPy types converted (used for summaries and metadata)."""
-
-    def default(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        raise TypeError(f"not JSON serializable: {type(o)}")
-
-    return json.dumps(obj, default=default, indent=2, sort_keys=False)
+def selection_matrix(joint_names: Sequence[str], actuated: Sequence[str]) -> np.ndarray:
+    """B with B[i, k] = 1 where actuated joint k is joint i (one-degree-of-freedom joints)."""
+    B = np.zeros((len(joint_names), len(actuated)))
+    for k, name in enumerate(actuated):
+        B[list(joint_names).index(name), k] = 1.0
+    return B

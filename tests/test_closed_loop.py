@@ -10,10 +10,10 @@ from planner.control import LQR, TVLQR, EnergySwingUp, FeedforwardReplay, PDFeed
 from planner.control.base import Controller, wrap_angles
 from planner.control.lqr import linearization
 from planner.control.pole_placement import PolePlacement, ackermann
+from planner.guesses.rewinding import rewinding
 from planner.metrics import scores, scores_of
 from planner.problem import RewindingSpec
 from planner.sim import BodyScaling, Impulse, MeasurementNoise, Perturbations, energy_drift, simulate
-from planner.tasks.rewinding import rewinding
 
 BOOK_ACROBOT_F = np.array([[-260.559, -104.448, -112.604, -52.944]])
 BOOK_ACROBOT_GAINS = dict(alpha1=0.5, alpha2=30.0, eta=25.0, gamma0=1.6, eps=0.5)
@@ -278,10 +278,12 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     joint-2 inertia +10 % case fails (recorded, not hidden); PD + feedforward and feedforward
     alone fail even nominally."""
     from planner.problem import Problem
-    from planner.study import run_study
+    from planner.robustness import robustness
 
     problem = Problem.from_yaml("problems/spong_acrobot_min_time.yaml")
-    study = run_study(problem, controllers=["tvlqr", "pd", "feedforward"], case_sets=["nominal", "params_10"])
+    study = robustness(
+        problem, controllers=["tvlqr", "pd", "feedforward"], case_sets=["nominal", "params_10"]
+    )
     by = {(r.controller, r.case): r.converged for r in study.runs}
     assert by[("tvlqr", "nominal")]
     ten = [k for k in by if k[0] == "tvlqr" and "10 %" in k[1]]

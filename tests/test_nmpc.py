@@ -11,13 +11,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.control import NMPC, NMPCSlidingMode, timing_summary
+from planner.closed_loop import cases_for, make_controller
+from planner.control import NMPC, NMPCSlidingMode
 from planner.control.base import wrap_angles
-from planner.control.nmpc import ShootingLayout
 from planner.errors import InputError
+from planner.metrics import timing_summary
+from planner.ocp.receding import ShootingLayout
 from planner.problem import Problem
+from planner.robustness import robustness
 from planner.sim import simulate
-from planner.study import cases_for, make_controller, run_study
 from planner.tasks import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -129,7 +131,7 @@ def test_a_nmpc_tracks_the_swing_up_in_every_10_percent_case(tmp_path):
     from planner.output import write_simulation
 
     problem = Problem.from_yaml(ROOT / "problems" / "nmpc_spong_tracking.yaml")
-    study = run_study(problem)
+    study = robustness(problem)
     by = {(r.controller, r.case): r for r in study.runs}
     nmpc = [r for r in study.runs if r.controller == "nmpc"]
     assert len(nmpc) == 11
@@ -190,7 +192,7 @@ def test_c_book_4_6_nmpc_plans_ftsm_tracks_the_planar_paa():
     same FTSM (no re-planning), the perturbed arm misses by more than 1 cm: the re-planning from
     the measured passive angle is what reaches the target."""
     problem = Problem.from_yaml(ROOT / "problems" / "nmpc_planar_paa.yaml")
-    study = run_study(problem)
+    study = robustness(problem)
     assert [r.case for r in study.runs][0] == "nominal" and len(study.runs) == 2
     for run in study.runs:
         assert run.converged and run.scores.final_error < 1e-5, (run.case, run.scores.final_error)

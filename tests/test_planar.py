@@ -15,8 +15,10 @@ import pytest
 from scipy.integrate import quad
 
 from planner import robots
-from planner.compare import run_staged, run_tvlqr
-from planner.constraints import (
+from planner.closed_loop.staged_vs_optimal import run_staged, run_tvlqr
+from planner.errors import PlanningError, RobotError
+from planner.guesses.passive_path import passive_path, passive_path_guess
+from planner.methods.motion_constraints import (
     AcrobotAngleConstraint,
     acrobot_targets,
     integrability,
@@ -24,18 +26,16 @@ from planner.constraints import (
     momentum_function,
     velocity_constraint,
 )
-from planner.errors import RobotError
-from planner.problem import Problem
-from planner.tasks import plan
-from planner.tasks.build import build_ocp, load_robot
-from planner.tasks.passive_path import passive_path, passive_path_guess
-from planner.tasks.target_angles import (
+from planner.methods.target_angles import (
     end_point,
     sequential_final,
     sequential_targets,
     stage_shift,
     two_stage_targets,
 )
+from planner.planning import plan
+from planner.problem import Problem
+from planner.tasks import build_ocp, load_robot
 from planner.trajectory import verify
 
 PROBLEMS = Path(__file__).parents[1] / "problems"
@@ -110,7 +110,7 @@ def test_acrobot_target_enumeration_reproduces_the_book_and_finds_its_sign_error
     assert (t.n1, t.n2) == (-1, 2)
     assert t.q1 == pytest.approx(BOOK_42_Q1, abs=1e-5)
     assert t.q2 == pytest.approx(BOOK_42_Q2, abs=1e-5)
-    with pytest.raises(RobotError, match="no target"):
+    with pytest.raises(PlanningError, match="no target"):
         acrobot_targets(c, -4.284, 1.54)
 
 

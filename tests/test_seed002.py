@@ -13,16 +13,16 @@ import numpy as np
 import pytest
 
 from planner import robots
-from planner.problem import Problem
-from planner.tasks import plan
-from planner.tasks.flatness import (
+from planner.methods.flatness import (
     FreeLink,
     center_of_percussion,
     flat_output,
     link_motion,
     seed002_plan,
 )
-from planner.tasks.smooth import smooth_rest_to_rest
+from planner.planning import plan
+from planner.planning.smooth import smooth_rest_to_rest
+from planner.problem import Problem
 from planner.trajectory import verify
 
 PROBLEM = Path(__file__).parents[1] / "problems" / "seed002_reorientation.yaml"

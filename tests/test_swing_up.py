@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from planner.cli import main
+from planner.guesses.rewinding import _Fall
+from planner.planning import plan
 from planner.problem import Problem, RewindingSpec
 from planner.robots import load
-from planner.tasks import plan
-from planner.tasks.rewinding import _Fall
 
 ROOT = Path(__file__).parents[1]
 pytestmark = pytest.mark.slow

@@ -11,8 +11,8 @@ import yaml
 
 from planner import _mcap
 from planner.cli import main
+from planner.planning import plan
 from planner.problem import Problem
-from planner.tasks import plan
 from planner.trajectory import Trajectory, verify
 
 TINY = {

@@ -19,8 +19,8 @@ from pathlib import Path
 import casadi as ca
 import pinocchio as pin  # loads libpinocchio_* before the extension that links them
 
-from .. import __version__
 from .._atomic import write_atomic
+from .._version import __version__
 from ..errors import BridgeError, RobotError
 
 #: Names of the functions every :class:`FunctionSet` holds, with their inputs.

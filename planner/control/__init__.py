@@ -4,25 +4,48 @@ from .base import Controller, ControllerLog
 from .energy import EnergySwingUp
 from .feedforward import FeedforwardReplay, PDFeedforward, Zero
 from .lqr import LQR, TVLQR, equilibrium_input, linearization, lqr_gain
-from .nmpc import NMPC, NMPCSlidingMode, timing_summary
+from .nmpc import NMPC, NMPCOptions
+from .nmpc_sliding_mode import NMPCSlidingMode, NMPCSlidingModeOptions
 from .pfl import CollocatedPFL, NonCollocatedPFL, SlidingModeTracker
+from .pole_placement import PolePlacement
+from .staged import StagedLyapunov
+
+
+def __getattr__(name: str):
+    """``timing_summary`` moved to :mod:`planner.metrics`; this name stays for one release."""
+    if name == "timing_summary":
+        import warnings
+
+        from ..metrics import timing_summary  # deprecated shim: an old path, not a dependency
+
+        warnings.warn(
+            "planner.control.timing_summary moved to planner.metrics.timing_summary",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return timing_summary
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "LQR",
     "NMPC",
-    "NMPCSlidingMode",
     "TVLQR",
     "CollocatedPFL",
     "Controller",
     "ControllerLog",
     "EnergySwingUp",
     "FeedforwardReplay",
+    "NMPCOptions",
+    "NMPCSlidingMode",
+    "NMPCSlidingModeOptions",
     "NonCollocatedPFL",
     "PDFeedforward",
+    "PolePlacement",
     "SlidingModeTracker",
+    "StagedLyapunov",
     "Zero",
     "equilibrium_input",
     "linearization",
     "lqr_gain",
-    "timing_summary",
 ]

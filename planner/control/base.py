@@ -6,6 +6,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..angles import wrap_angles  # noqa: F401  (controllers and tests import it from here)
+
 
 class ControllerLog:
     """Per-call records of a controller (time plus named values), as arrays on demand."""
@@ -53,11 +55,3 @@ class Controller(ABC):
     @abstractmethod
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Actuator torques [N m] at time t [s] for the (measured) state x."""
-
-
-def wrap_angles(e: np.ndarray, nq: int, angular: np.ndarray | None = None) -> np.ndarray:
-    """e with its first nq entries (angles) wrapped into [-pi, pi)."""
-    e = np.array(e, dtype=float)
-    idx = np.arange(nq) if angular is None else np.flatnonzero(angular)
-    e[idx] = (e[idx] + np.pi) % (2 * np.pi) - np.pi
-    return e

@@ -15,6 +15,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from ..errors import InputError
+from ..ocp.integrators import rk4
 from ..robot import Robot
 from ..trajectory import Trajectory
 from .base import Controller, wrap_angles
@@ -30,12 +31,7 @@ def linearization(robot: Robot):
 def rk4_step_linearization(robot: Robot):
     """CasADi function (x, u, h) -> (A_d, B_d): Jacobians of one RK4 step of length h."""
     x, u, h = ca.SX.sym("x", robot.nx), ca.SX.sym("u", robot.nu), ca.SX.sym("h")
-    f = robot.dynamics
-    k1 = f(x, u)
-    k2 = f(x + h / 2 * k1, u)
-    k3 = f(x + h / 2 * k2, u)
-    k4 = f(x + h * k3, u)
-    xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    xn = rk4(robot.dynamics, x, u, h)
     return ca.Function("rk4_linearization", [x, u, h], [ca.jacobian(xn, x), ca.jacobian(xn, u)])
 
 

@@ -11,9 +11,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolveError
+from .options import NLP_SOLVERS, nlp_options
 from .transcription import Discretization
 
-SOLVERS = ("ipopt", "fatrop", "sqpmethod")
+SOLVERS = NLP_SOLVERS
 
 
 @dataclass
@@ -93,40 +94,14 @@ class _ProgressCallback(ca.Callback):
 
 def _solver_options(settings: SolverSettings) -> dict[str, Any]:
     name = settings.name
+    if name not in SOLVERS:
+        raise SolveError(f"unknown NLP solver {name!r}; expected one of {SOLVERS}")
+    table = dict(settings.options)
     if name == "ipopt":
-        inner = {
-            "print_level": 0,
-            "sb": "yes",
-            "max_iter": settings.max_iterations,
-            "tol": settings.tolerance,
-            "constr_viol_tol": settings.tolerance,
-            **settings.options,
-        }
-        return {"expand": True, "print_time": False, "ipopt": inner}
-    if name == "fatrop":
-        inner = {
-            "print_level": 0,
-            "max_iter": settings.max_iterations,
-            "tol": settings.tolerance,
-            **settings.options,
-        }
-        return {"expand": True, "print_time": False, "structure_detection": "auto", "fatrop": inner}
-    if name == "sqpmethod":
-        return {
-            "expand": True,
-            "print_time": False,
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "max_iter": settings.max_iterations,
-            "tol_pr": settings.tolerance,
-            "tol_du": settings.tolerance,
-            "qpsol": "qrqp",
-            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-            "convexify_strategy": "regularize",
-            **settings.options,
-        }
-    raise SolveError(f"unknown NLP solver {name!r}; expected one of {SOLVERS}")
+        table = {"constr_viol_tol": settings.tolerance, **table}
+    elif name == "sqpmethod":
+        table = {"convexify_strategy": "regularize", **table}
+    return nlp_options(name, settings.max_iterations, settings.tolerance, table=table, expand=True)
 
 
 class Solver:

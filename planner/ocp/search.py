@@ -70,7 +70,7 @@ def multistart(
         ocp, method, settings, optimize_lengths=True, absolute_length_bounds=(0.0, max_arc), label="search"
     )
     disc, _, _ = solver.solver(uniform_fractions(arcs))
-    rk4 = method._rk4(ocp)
+    integrate = method.interval_integrator(ocp)
     nu = ocp.nu
     amplitude = np.where(np.isfinite(ocp.u_upper), ocp.u_upper, torque_scale or 1.0)
     amplitude = np.where(np.isfinite(ocp.u_lower) & (ocp.u_lower == 0), 0.0, amplitude)  # slack variables
@@ -88,7 +88,7 @@ def multistart(
         U = (signs * rng.uniform(0.5, 1.0, (arcs, nu)) * amplitude).T  # nu x arcs
         X = [np.asarray(x0, dtype=float)]
         for k in range(arcs):
-            X.append(np.asarray(rk4(X[-1], U[:, k], h[k])[0])[:, -1])
+            X.append(np.asarray(integrate(X[-1], U[:, k], h[k])[0])[:, -1])
         X = np.array(X).T
         if not np.all(np.isfinite(X)):
             continue

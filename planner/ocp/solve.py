@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,20 +86,32 @@ class OCPSolution:
         return sum(s.iterations for s in self.steps)
 
 
+@dataclass(frozen=True)
+class ContinuationStep:
+    """One solve of a continuation schedule."""
+
+    weights: Mapping[str, float] = field(default_factory=dict)
+    """Overrides of the OCP's weights for this solve."""
+    torque_scale: float = 1.0
+    """Factor on the torque bounds [-]."""
+    fix_time: bool = False
+    """Hold the final time at its warm-start value (a fixed-horizon solve that makes a rough
+    guess dynamically consistent before the time is optimized)."""
+
+
 @dataclass
 class Schedule:
-    """Solves in order, each warm-starting the next.
+    """Solves in order, each warm-starting the next. Steps are :class:`ContinuationStep`s (a tuple
+    ``(weights, torque_scale[, fix_time])`` is read as one)."""
 
-    Each step is (weights override, torque-bound scale) or (weights, scale, fix_time): with
-    ``fix_time`` the final time stays at its warm-start value for that step (a fixed-horizon
-    solve that makes a rough guess dynamically consistent before the time is optimized).
-    """
+    steps: list[ContinuationStep]
 
-    steps: list[tuple]
+    def __post_init__(self) -> None:
+        self.steps = [s if isinstance(s, ContinuationStep) else ContinuationStep(*s) for s in self.steps]
 
     @classmethod
     def single(cls) -> Schedule:
-        return cls([({}, 1.0)])
+        return cls([ContinuationStep()])
 
 
 REFINE_IPOPT_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-9, "bound_frac": 1e-9}
@@ -170,11 +182,9 @@ class OCPSolver:
         schedule = schedule or Schedule.single()
         disc, solver, build = self.solver(fractions, warm)
         w = guess if isinstance(guess, np.ndarray) else disc.guess(guess.state, guess.control, guess.T)
-        best = None
         steps: list[Step] = []
         for i, step in enumerate(schedule.steps):
-            weights, scale = step[0], step[1]
-            fix_time = len(step) > 2 and step[2]
+            weights, scale, fix_time = dict(step.weights), step.torque_scale, step.fix_time
             lbw, ubw = self._scaled_bounds(disc, scale)
             if fix_time and "T" in disc.index:
                 t_index = disc.index["T"]
@@ -196,8 +206,7 @@ class OCPSolver:
                     solve_time_s=result.solve_time_s,
                 )
             )
-            if result.success or best is None:
-                best = result
+            if result.success or i == 0:
                 w = result.w
             last = result
         values = disc.unpack(last.w)
@@ -292,7 +301,3 @@ class OCPSolver:
 
 def uniform_fractions(n: int) -> np.ndarray:
     return np.full(n, 1.0 / n)
-
-
-def finite_or(value: float, default: float) -> float:
-    return value if math.isfinite(value) else default

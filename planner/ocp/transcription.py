@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import PPoly
 
+from .integrators import rk4
 from .problem import OCP
 
 Guess = Callable[[np.ndarray], np.ndarray]  # times -> rows of values
@@ -415,31 +416,27 @@ class MultipleShooting(Transcription):
     def inner_states(self) -> np.ndarray:
         return np.zeros(0)
 
-    def _rk4(self, ocp: OCP):
-        """SX function (x, u, h) -> (x at every sub-step (nx x M+1), integrated cost terms)."""
+    def interval_integrator(self, ocp: OCP) -> ca.Function:
+        """SX function (x, u, h) -> (x at every sub-step (nx x M+1), integrated cost terms): M
+        :func:`~planner.ocp.integrators.rk4` steps of h / M [s] on the state augmented by the
+        running costs, so that the costs are integrated by the same formula."""
         x0, u, h = ca.SX.sym("x", ocp.nx), ca.SX.sym("u", ocp.nu), ca.SX.sym("h")
+        nx, n_c = ocp.nx, len(ocp.running_costs)
         f = ocp.dynamics
-        n_c = len(ocp.running_costs)
-
-        def rhs(x):
-            return f(x, u), self._costs(ocp, x, u)
-
+        if n_c:
+            xa = ca.SX.sym("x", nx + n_c)
+            rhs = ca.vertcat(f(xa[:nx], u), self._costs(ocp, xa[:nx], u))
+            f = ca.Function("dynamics_and_costs", [xa, u], [rhs])
         dt = h / self.rk4_steps
-        x, q, xs = x0, ca.SX.zeros(n_c), [x0]
+        z, xs = ca.vertcat(x0, ca.SX.zeros(n_c)), [x0]
         for _ in range(self.rk4_steps):
-            k1, c1 = rhs(x)
-            k2, c2 = rhs(x + dt / 2 * k1)
-            k3, c3 = rhs(x + dt / 2 * k2)
-            k4, c4 = rhs(x + dt * k3)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            if n_c:
-                q = q + dt / 6 * (c1 + 2 * c2 + 2 * c3 + c4)
-            xs.append(x)
-        return ca.Function("rk4_substeps", [x0, u, h], [ca.horzcat(*xs), q])
+            z = rk4(f, z, u, dt)
+            xs.append(z[:nx])
+        return ca.Function("rk4_substeps", [x0, u, h], [ca.horzcat(*xs), z[nx:]])
 
     def interval_function(self, ocp: OCP) -> ca.Function:
         xk, xnext, z, u, h, p = self._symbols(ocp, 0)
-        xs, q = self._rk4(ocp)(xk, u, h)
+        xs, q = self.interval_integrator(ocp)(xk, u, h)
         path_fn, _, _ = ocp.path_function()
         path = path_fn(xk, u) if path_fn is not None else ca.SX(0, 1)
         cost = q if ocp.running_costs else ca.SX(0, 1)
@@ -448,14 +445,14 @@ class MultipleShooting(Transcription):
         ).expand()
 
     def state_pp(self, ocp: OCP, values: dict[str, np.ndarray], breaks: np.ndarray) -> PPoly:
-        rk4 = self._rk4(ocp)
+        integrate = self.interval_integrator(ocp)
         X, U, M = values["X"], values["U"], self.rk4_steps
         times, states, derivs = [], [], []
         tiny = 1e-9 * max(breaks[-1] - breaks[0], 1e-9)
         for k in range(len(breaks) - 1):
             if breaks[k + 1] - breaks[k] <= tiny and times:
                 continue  # a vanished arc (switching-time search): nothing to represent
-            xs = np.asarray(rk4(X[:, k], U[:, k], breaks[k + 1] - breaks[k])[0])
+            xs = np.asarray(integrate(X[:, k], U[:, k], breaks[k + 1] - breaks[k])[0])
             ts = np.linspace(breaks[k], breaks[k + 1], M + 1)
             for i in range(M + 1):
                 if i == 0 and times:

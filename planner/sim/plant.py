@@ -103,11 +103,7 @@ class Plant:
         self, x: np.ndarray, u: np.ndarray, dt: float, tau_extra: np.ndarray | None = None
     ) -> np.ndarray:
         """One classical RK4 step of length dt [s] with u held constant."""
-        k1 = self.xdot(x, u, tau_extra)
-        k2 = self.xdot(x + 0.5 * dt * k1, u, tau_extra)
-        k3 = self.xdot(x + 0.5 * dt * k2, u, tau_extra)
-        k4 = self.xdot(x + dt * k3, u, tau_extra)
-        return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return _rk4_step(lambda y: self.xdot(y, u, tau_extra), x, dt)
 
     def rollout_feedback(
         self,
@@ -125,16 +121,12 @@ class Plant:
         xs = [np.asarray(x0, dtype=float)]
         us = [np.asarray(feedback(xs[0]), dtype=float)]
         x = xs[0]
-        f = self.xdot
+
+        def f(y: np.ndarray) -> np.ndarray:
+            return self.xdot(y, feedback(y))
+
         for k in range(steps):
-            k1 = f(x, feedback(x))
-            x2 = x + 0.5 * dt * k1
-            k2 = f(x2, feedback(x2))
-            x3 = x + 0.5 * dt * k2
-            k3 = f(x3, feedback(x3))
-            x4 = x + dt * k3
-            k4 = f(x4, feedback(x4))
-            x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = _rk4_step(f, x, dt)
             xs.append(x)
             us.append(np.asarray(feedback(x), dtype=float))
             if not np.all(np.isfinite(x)):
@@ -142,3 +134,13 @@ class Plant:
             if stop is not None and stop(k + 1, x):
                 break
         return np.array(xs), np.array(us)
+
+
+def _rk4_step(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, dt: float) -> np.ndarray:
+    """One classical RK4 step of length dt [s] of x' = f(x) (numeric; the planner's symbolic RK4
+    is :func:`planner.ocp.integrators.rk4`)."""
+    k1 = f(x)
+    k2 = f(x + 0.5 * dt * k1)
+    k3 = f(x + 0.5 * dt * k2)
+    k4 = f(x + dt * k3)
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)

@@ -1,0 +1,20 @@
+"""The closed loop: robustness studies of controllers tracking a planned trajectory on the
+numeric plant, and book chapter 4's staged-versus-optimal comparison."""
+
+from .cases import CASE_SETS, Case, cases_for
+from .controllers import FACTORIES, make_controller
+from .study import ONLINE_CONTROLLERS, Run, Study, goal_state, run_online_study, run_study
+
+__all__ = [
+    "CASE_SETS",
+    "FACTORIES",
+    "ONLINE_CONTROLLERS",
+    "Case",
+    "Run",
+    "Study",
+    "cases_for",
+    "goal_state",
+    "make_controller",
+    "run_online_study",
+    "run_study",
+]

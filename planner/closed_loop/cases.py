@@ -1,0 +1,166 @@
+"""The named case sets of a closed-loop study (``verify.cases``), each a list of perturbations.
+
+- ``nominal``;
+- ``book_3_2``: the book's 3.2 test: m1, J1 +10 %, m2, J2 -10 %, uniform measurement noise of
+  peak 0.1 rad on q and 0.3 rad/s on v, extra viscous friction 0.0002 and 0.002 N m s/rad;
+- ``book_3_2_parts``: the same effects one group at a time (parameters; parameters and
+  friction; noise alone);
+- ``params_10`` / ``params_20``: every body's mass and every body's inertia scaled by +-10 % /
+  +-20 % one at a time, and all of them together;
+- ``delays``: control delays of 1 to 5 samples;
+- ``impulse``: a torque pulse on a (passive) joint in the middle of the reference;
+- ``book_4_6`` (three-link arms): masses and inertias off by 10 % in mixed directions and
+  uniform torque noise of peak 0.5 N m on the last joint from 2 s to 8 s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ProblemError
+from ..problem import VerifySpec
+from ..robot import Robot
+from ..sim import BodyScaling, Impulse, MeasurementNoise, Perturbations, TorqueNoise
+from ..trajectory import Trajectory
+
+
+@dataclass
+class Case:
+    name: str
+    perturbations: Perturbations = field(default_factory=Perturbations)
+
+
+def _links(robot: Robot, n: int, name: str) -> list[str]:
+    bodies = robot.joint_names
+    if len(bodies) != n:
+        raise ProblemError(f"verify.cases: {name} is defined for {'two' if n == 2 else 'three'}-link robots")
+    return bodies
+
+
+def _book_3_2_scaling(bodies: list[str]) -> dict[str, BodyScaling]:
+    return {bodies[0]: BodyScaling(mass=1.1, inertia=1.1), bodies[1]: BodyScaling(mass=0.9, inertia=0.9)}
+
+
+_BOOK_3_2_NOISE = MeasurementNoise("uniform", q=0.1, v=0.3)
+
+
+def _book_3_2_friction(bodies: list[str]) -> dict[str, float]:
+    return {bodies[0]: 0.0002, bodies[1]: 0.002}
+
+
+def _nominal(robot, spec, reference) -> list[Case]:
+    return [Case("nominal")]
+
+
+def _book_3_2(robot, spec, reference) -> list[Case]:
+    bodies = _links(robot, 2, "book_3_2")
+    perturbations = Perturbations(
+        bodies=_book_3_2_scaling(bodies),
+        measurement_noise=_BOOK_3_2_NOISE,
+        extra_damping=_book_3_2_friction(bodies),
+    )
+    return [Case("book 3.2 (m1, J1 +10 %, m2, J2 -10 %, noise, friction)", perturbations)]
+
+
+def _book_3_2_parts(robot, spec, reference) -> list[Case]:
+    bodies = _links(robot, 2, "book_3_2_parts")
+    scaled = _book_3_2_scaling(bodies)
+    return [
+        Case("book 3.2 parameters only", Perturbations(bodies=scaled)),
+        Case(
+            "book 3.2 parameters and friction",
+            Perturbations(bodies=scaled, extra_damping=_book_3_2_friction(bodies)),
+        ),
+        Case("book 3.2 noise only", Perturbations(measurement_noise=_BOOK_3_2_NOISE)),
+    ]
+
+
+def _params(pct: int) -> Callable[..., list[Case]]:
+    def cases(robot, spec, reference) -> list[Case]:
+        bodies, out = robot.joint_names, []
+        for sign in (+1, -1):
+            s = 1 + sign * pct / 100
+            for body in bodies:
+                out.append(
+                    Case(f"{body} mass {sign * pct:+d} %", Perturbations(bodies={body: BodyScaling(mass=s)}))
+                )
+                out.append(
+                    Case(
+                        f"{body} inertia {sign * pct:+d} %",
+                        Perturbations(bodies={body: BodyScaling(inertia=s)}),
+                    )
+                )
+            out.append(
+                Case(f"all masses and inertias {sign * pct:+d} %", Perturbations.scale_all(s, s, bodies))
+            )
+        return out
+
+    return cases
+
+
+def _delays(robot, spec, reference) -> list[Case]:
+    return [
+        Case(
+            f"delay {d} sample{'s' if d > 1 else ''} ({d * spec.control_dt * 1e3:g} ms)",
+            Perturbations(delay=d),
+        )
+        for d in range(1, 6)
+    ]
+
+
+def _book_4_6(robot, spec, reference) -> list[Case]:
+    bodies = _links(robot, 3, "book_4_6")
+    perturbations = Perturbations(
+        bodies={
+            bodies[0]: BodyScaling(mass=1.1, inertia=1.1),
+            bodies[1]: BodyScaling(mass=0.9, inertia=0.9),
+            bodies[2]: BodyScaling(mass=1.1, inertia=0.9),
+        },
+        torque_noise=(TorqueNoise(2.0, 8.0, 0.5, (bodies[2],)),),
+    )
+    name = "book 4.6 (m1, J1 +10 %, m2, J2 -10 %, m3 +10 %, J3 -10 %, torque noise 0.5 N m on joint 3, 2-8 s)"
+    return [Case(name, perturbations)]
+
+
+def _impulse(robot, spec, reference) -> list[Case]:
+    if reference is None:
+        raise ProblemError("verify.cases: impulse is timed by the reference; online planners have none")
+    imp = spec.impulse
+    joint = imp.joint or (robot.passive[0] if robot.passive else robot.joint_names[0])
+    if joint not in robot.joint_names:
+        raise ProblemError(f"verify.impulse.joint: unknown joint '{joint}'; joints are {robot.joint_names}")
+    torque = np.zeros(robot.nv)
+    torque[robot.v_index(joint)] = imp.torque
+    t = reference.t0 + imp.at * reference.duration
+    return [
+        Case(
+            f"impulse {imp.torque:g} N m x {imp.duration * 1e3:g} ms on {joint} at {t:.2f} s",
+            Perturbations(impulses=(Impulse(t, tuple(torque), imp.duration),)),
+        )
+    ]
+
+
+CASE_SETS: dict[str, Callable[[Robot, VerifySpec, Trajectory | None], list[Case]]] = {
+    "nominal": _nominal,
+    "book_3_2": _book_3_2,
+    "book_3_2_parts": _book_3_2_parts,
+    "params_10": _params(10),
+    "params_20": _params(20),
+    "delays": _delays,
+    "book_4_6": _book_4_6,
+    "impulse": _impulse,
+}
+"""Case-set name -> its cases (a new set is one function and one line here)."""
+
+
+def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory | None) -> list[Case]:
+    """The named case sets of a study, expanded."""
+    out: list[Case] = []
+    for name in spec.cases:
+        if name not in CASE_SETS:
+            raise ProblemError(f"verify.cases: unknown case set {name!r}; expected one of {list(CASE_SETS)}")
+        out += CASE_SETS[name](robot, spec, reference)
+    return out

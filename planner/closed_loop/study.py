@@ -1,0 +1,200 @@
+"""Closed-loop robustness studies: controllers track a planned (or rewound) trajectory on the
+numeric plant under named sets of cases (:mod:`.cases`), and every run is scored.
+
+The study receives its reference; it does not plan. :func:`planner.robustness.robustness` plans
+the reference of a problem file and runs its study (what ``planner verify`` does).
+
+``nmpc_ftsm`` (book 4.6) plans online toward an end-point target: it needs no reference, and its
+runs are scored by the end-point error [m] (``final_error``), see :func:`run_online_study`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..angles import wrap
+from ..errors import ProblemError
+from ..metrics import Scores, scores_of
+from ..problem import Problem, VerifySpec
+from ..robot import Robot
+from ..sim import SimulationResult, simulate
+from ..trajectory import Trajectory
+from .cases import Case, cases_for
+from .controllers import make_controller
+
+
+@dataclass
+class Run:
+    controller: str
+    case: str
+    result: SimulationResult
+    scores: Scores
+    converged: bool
+    """Success (RealAIGym) and a final state error below the tolerance."""
+    wall_time: float = math.nan
+    """Wall-clock time of the closed-loop simulation [s]."""
+
+    def row(self) -> dict:
+        s = self.scores
+        return {
+            "controller": self.controller,
+            "case": self.case,
+            "status": self.result.status,
+            "success": self.converged,
+            "seed": self.result.seed,
+            "swingup_time": s.swingup_time,
+            "final_error": s.final_error,
+            "max_abs_u": s.max_abs_u,
+            "torque_cost": s.torque_cost,
+            "torque_smoothness": s.torque_smoothness,
+            "energy": s.energy,
+            "realai_score": s.realai_score,
+        }
+
+
+@dataclass
+class Study:
+    problem: Problem
+    robot: Robot
+    reference: Trajectory | None
+    runs: list[Run]
+    plan: object | None = None
+    """The plan the reference came from (:class:`planner.planning.PlanResult`), when planned."""
+
+    def table(self) -> list[dict]:
+        return [r.row() for r in self.runs]
+
+    def successes(self, controller: str | None = None) -> tuple[int, int]:
+        runs = [r for r in self.runs if controller is None or r.controller == controller]
+        return sum(r.converged for r in runs), len(runs)
+
+
+ONLINE_CONTROLLERS = ("nmpc_ftsm",)
+"""Controllers that plan online toward the task's end point: no reference is planned first."""
+
+
+def study_spec(problem: Problem, case_sets: list[str] | None = None) -> VerifySpec:
+    """The problem's verify section, with other case sets if given (validated)."""
+    spec = problem.verify
+    if case_sets is None:
+        return spec
+    spec = spec.model_copy(deep=True)
+    spec.cases = case_sets  # validated on assignment
+    return spec
+
+
+def run_study(
+    problem: Problem,
+    robot: Robot,
+    reference: Trajectory,
+    *,
+    x0: np.ndarray | None = None,
+    controllers: list[str] | None = None,
+    case_sets: list[str] | None = None,
+    progress: bool = False,
+) -> Study:
+    """Simulate every controller tracking ``reference`` in every case, from ``x0`` (default:
+    the reference's start)."""
+    spec = study_spec(problem, case_sets)
+    names = controllers or spec.controllers
+    if any(n in ONLINE_CONTROLLERS for n in names):
+        raise ProblemError(
+            f"verify.controllers: {ONLINE_CONTROLLERS} plan online; study them apart ({names})"
+        )
+    cases = cases_for(robot, spec, reference)
+    duration = spec.duration or reference.duration + 5.0
+    x0 = reference.state(reference.t0)[0] if x0 is None else np.asarray(x0, dtype=float)
+    x_goal = goal_state(problem, robot, reference)
+    runs: list[Run] = []
+    bar = _progress(progress, len(names) * len(cases))
+    for name in names:
+        controller = make_controller(name, robot, reference, spec)
+        for case in cases:
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
+            s = scores_of(result, robot, x_goal)
+            converged = (
+                result.ok and s.final_error < spec.success_tolerance and (s.success or s.swingup_time is None)
+            )
+            runs.append(Run(name, case.name, result, s, bool(converged), wall))
+            if bar is not None:
+                bar.advance(bar.task_ids[0])
+    if bar is not None:
+        bar.stop()
+    return Study(problem, robot, reference, runs)
+
+
+def run_online_study(
+    problem: Problem,
+    robot: Robot,
+    x0: np.ndarray,
+    target: tuple[str, np.ndarray],
+    *,
+    controllers: list[str] | None = None,
+    case_sets: list[str] | None = None,
+) -> Study:
+    """Every online controller in every case from ``x0``; final_error is the end-point distance [m]
+    to ``target`` (frame, (x, y) [m]) at the end, success that it is below
+    ``verify.success_tolerance``."""
+    spec = study_spec(problem, case_sets)
+    names = controllers or spec.controllers
+    if not all(n in ONLINE_CONTROLLERS for n in names):
+        raise ProblemError(
+            f"verify.controllers: {ONLINE_CONTROLLERS} plan online; study them apart ({names})"
+        )
+    duration = spec.duration or 15.0
+    runs: list[Run] = []
+    for name in names:
+        controller = make_controller(name, robot, None, spec, target=target)
+        for case in cases_for(robot, spec, None):
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
+            end = robot.frame_placement_numeric(result.x[-1][: robot.nq], target[0])[0][:2]
+            error = float(np.linalg.norm(end - target[1]))
+            s = dataclasses.replace(scores_of(result, robot, None), final_error=error)
+            runs.append(
+                Run(name, case.name, result, s, bool(result.ok and error < spec.success_tolerance), wall)
+            )
+    return Study(problem, robot, None, runs)
+
+
+def _simulate_case(robot: Robot, controller, x0, duration: float, spec: VerifySpec, case: Case):
+    """One closed-loop run of a study and its wall-clock time [s]."""
+    started = time.perf_counter()
+    result = simulate(
+        robot,
+        controller,
+        x0,
+        duration,
+        plant_dt=spec.plant_dt,
+        control_dt=spec.control_dt,
+        perturbations=case.perturbations,
+        seed=spec.seed,
+    )
+    return result, time.perf_counter() - started
+
+
+def goal_state(problem: Problem, robot: Robot, reference: Trajectory) -> np.ndarray:
+    """The state the runs are scored against: the reference's end, angles wrapped to [-pi, pi)
+    (a rewound reference ends epsilon from the equilibrium: rounded to it, at rest)."""
+    x = reference.state(reference.tf)[0].copy()
+    x[: robot.nq] = wrap(x[: robot.nq])
+    if problem.verify.reference == "rewinding":
+        x[: robot.nq] = np.round(x[: robot.nq], 1)
+        x[robot.nq :] = 0.0
+    return x
+
+
+def _progress(enabled: bool, total: int):
+    if not enabled or not sys.stderr.isatty():
+        return None
+    from rich.progress import Progress
+
+    bar = Progress(transient=True)
+    bar.add_task("closed-loop runs", total=total)
+    bar.start()
+    return bar

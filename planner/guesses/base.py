@@ -1,0 +1,49 @@
+"""What every initial-guess provider receives and returns.
+
+A provider is a function ``provide(request) -> Provided``. It returns its guesses and anything
+the pipeline must apply (a torque bound), instead of changing the OCP in place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..ocp.guess import Guess
+from ..problem import Problem
+from ..tasks import TaskOCP
+
+
+@dataclass
+class GuessRequest:
+    """The inputs of a provider."""
+
+    problem: Problem
+    task: TaskOCP
+    log: Callable[[str], None] = lambda _msg: None
+    best_T: float | None = None
+    """Horizon of the best converged candidate so far [s] (None before any), for providers that
+    run after the others (``after_candidates``)."""
+
+
+@dataclass
+class Provided:
+    """The output of a provider."""
+
+    guesses: list[Guess] = field(default_factory=list)
+    torque_bound: np.ndarray | None = None
+    """|u| <= bound [N m] per actuated joint, for the OCP the guesses are solved in."""
+    record: dict[str, Any] = field(default_factory=dict)
+    """Results to keep with the plan (``rewinding``, ``search``), by name."""
+
+
+@dataclass(frozen=True)
+class Provider:
+    """A registered guess type."""
+
+    provide: Callable[[GuessRequest], Provided]
+    after_candidates: bool = False
+    """Runs once the other guesses have been solved (it reads ``GuessRequest.best_T``)."""

@@ -1,0 +1,122 @@
+"""Planning a problem end to end:
+
+    build -> guesses -> candidates -> refine -> verify
+
+    plan(problem) -> PlanResult(trajectory, verification, summary, rewinding, ...)
+
+The robot is loaded once, the OCP built once (a guess provider may return a torque bound, which
+gives the task a new OCP before any solve), every guess is solved on one solver, the best
+candidate is refined and checked independently with ``pin.rnea``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from ..guesses import PROVIDERS, GuessRequest, guess_types, linear_guess
+from ..ocp.guess import Guess
+from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
+from ..problem import Problem
+from ..robot import Robot
+from ..tasks import TaskOCP, build_ocp, load_robot
+from .candidates import Candidate, better
+from .continuation import continuation_schedule
+from .result import PlanResult
+from .steps import Planned, ocp_solver, refine_verify, transcription_of
+
+Log = Callable[[str], None]
+
+
+class _Candidates:
+    """The solves from each guess on one solver, and the best so far."""
+
+    def __init__(self, problem: Problem, solver: OCPSolver, schedule: Schedule, say: Log) -> None:
+        self.problem, self.solver, self.schedule, self.say = problem, solver, schedule, say
+        self.fractions = uniform_fractions(problem.transcription.intervals)
+        self.rows: list[Candidate] = []
+        self.best: OCPSolution | None = None
+        self.winner = ""
+
+    def solve(self, guess: Guess) -> None:
+        tr = self.problem.transcription
+        self.say(f"solving from the {guess.label} guess ({tr.method}, N = {tr.intervals}) ...")
+        solution = self.solver.solve(guess, self.fractions, self.schedule)
+        self.rows.append(Candidate.of(guess.label, solution))
+        self.say(
+            f"  {guess.label}: {solution.result.status}, T = {solution.T:.6g} s, cost = {solution.cost:.6g}"
+        )
+        if better(solution, self.best):
+            self.best, self.winner = solution, guess.label
+
+    @property
+    def best_T(self) -> float | None:
+        return self.best.T if self.best is not None and self.best.success else None
+
+
+def plan(
+    problem: Problem, *, robot: Robot | None = None, progress: bool = False, log: Log | None = None
+) -> PlanResult:
+    """Solve a problem: see the module docstring. ``robot``: the problem's robot, when the caller
+    has loaded it already (:func:`planner.tasks.load_robot`); ``log(str)`` receives progress."""
+    started = time.perf_counter()
+    say = log or (lambda _msg: None)
+    robot = robot or load_robot(problem)
+    task = build_ocp(problem, robot)
+    transcription_of(problem.transcription)  # a bad transcription fails before any guess is made
+    types = guess_types(problem)
+    records: dict = {}
+    guesses: list[Guess] = []
+    for kind in (k for k in types if not PROVIDERS[k].after_candidates):
+        provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say))
+        if provided.torque_bound is not None:
+            task = task.with_torque_bound(provided.torque_bound)
+        guesses += provided.guesses
+        records.update(provided.record)
+    candidates = _Candidates(
+        problem, ocp_solver(problem, task, progress=progress), continuation_schedule(problem), say
+    )
+    for guess in guesses:
+        candidates.solve(guess)
+    for kind in (k for k in types if PROVIDERS[k].after_candidates):
+        provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say, candidates.best_T))
+        records.update(provided.record)
+        for guess in provided.guesses:
+            candidates.solve(guess)
+    if candidates.best is None:  # the search found nothing and no other guess was asked for
+        candidates.solve(linear_guess(task))
+    planned = refine_verify(problem, task, candidates.solver, candidates.best, log=say)
+    status, reason = outcome(planned)
+    return PlanResult(
+        problem=problem,
+        robot=robot,
+        task=task,
+        status=status,
+        reason=reason,
+        solution=planned.solution,
+        trajectory=planned.trajectory,
+        verification=planned.verification,
+        rewinding=records.get("rewinding"),
+        search=records.get("search"),
+        candidates=candidates.rows,
+        winner=candidates.winner,
+        total_time_s=time.perf_counter() - started,
+    )
+
+
+def outcome(planned: Planned) -> tuple[str, str]:
+    """(status, reason) of a plan: ``solved`` only when the NLP converged and the trajectory
+    passed verification."""
+    solution, verification = planned.solution, planned.verification
+    if not solution.success:
+        return "failed", f"the NLP did not converge ({solution.result.status})"
+    if not verification.ok:
+        return "failed", (
+            f"verification failed: passive residual {verification.max_passive_residual:.2e} N m "
+            f"(tolerance {verification.passive_tolerance:g}), bound violation {verification.max_bound_violation:.2e}, "
+            f"boundary error {verification.max_boundary_error:.2e} (tolerance {verification.bound_tolerance:g})"
+        )
+    return "solved", "converged and verified"
+
+
+__all__ = ["PlanResult", "TaskOCP", "outcome", "plan"]

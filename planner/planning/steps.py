@@ -1,0 +1,139 @@
+"""The steps every planner shares: transcription and solver from the problem, mesh refinement,
+the trajectory of a solution, and the independent verification.
+
+    solve_refine_verify(problem, task, solver, guess) -> Planned(solution, trajectory, verification)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..errors import ProblemError
+from ..ocp import SolverSettings, Transcription, make_transcription
+from ..ocp.guess import Guess
+from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
+from ..problem import Problem, TranscriptionSpec
+from ..tasks import TaskOCP
+from ..trajectory import Trajectory, Verification, piecewise_constant, verify
+
+TrajectoryOf = Callable[[TaskOCP, OCPSolution], Trajectory]
+
+
+@dataclass
+class Planned:
+    """A solution, its trajectory and its verification."""
+
+    solution: OCPSolution
+    trajectory: Trajectory
+    verification: Verification
+
+    @property
+    def solved(self) -> bool:
+        return self.solution.success and self.verification.ok
+
+
+def transcription_of(spec: TranscriptionSpec) -> Transcription:
+    try:
+        return make_transcription(spec.method, spec.degree, spec.rk4_steps)
+    except ValueError as exc:
+        raise ProblemError(f"field 'transcription': {exc}") from None
+
+
+def solver_settings(problem: Problem, progress: bool = False) -> SolverSettings:
+    s = problem.solver
+    return SolverSettings(s.name, s.max_iterations, s.tolerance, dict(s.options), progress)
+
+
+def ocp_solver(
+    problem: Problem, task: TaskOCP, *, progress: bool = False, label: str | None = None
+) -> OCPSolver:
+    """The solver of the task's OCP with the problem's transcription and solver settings."""
+    tr = problem.transcription
+    return OCPSolver(
+        task.ocp,
+        transcription_of(tr),
+        solver_settings(problem, progress),
+        optimize_lengths=tr.interval_lengths == "optimized",
+        label=problem.name if label is None else label,
+    )
+
+
+def refine_mesh(solver: OCPSolver, solution: OCPSolution, tr: TranscriptionSpec) -> OCPSolution:
+    """Mesh refinement as the problem's transcription section asks (``tr.mesh_refinement`` set),
+    with the local error order of the transcription (collocation: its degree; Hermite-Simpson: 3;
+    RK4 shooting: 4)."""
+    mr = tr.mesh_refinement
+    order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
+    return solver.refine(
+        solution,
+        mr.tolerance,
+        max_rounds=mr.max_rounds,
+        max_intervals=mr.max_intervals,
+        samples=mr.samples_per_interval,
+        order=order,
+    )
+
+
+def make_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
+    """The robot trajectory of an OCP solution (slack controls dropped)."""
+    robot = task.robot
+    breaks = solution.breaks
+    return Trajectory(
+        solution.state_pp(),
+        piecewise_constant(breaks, solution.controls[:, : task.nu]),
+        joint_names=robot.joint_names,
+        actuated=robot.actuated,
+        B=robot.B,
+        passive_torque=robot.passive_torque_numeric,
+        knots=breaks,
+    )
+
+
+def verify_plan(problem: Problem, task: TaskOCP, trajectory: Trajectory, T: float) -> Verification:
+    """The independent check of a planned trajectory with the problem's verification settings."""
+    spec = problem.outputs.verification
+    return verify(
+        trajectory,
+        task.robot,
+        per_interval=spec.samples_per_interval,
+        u_bounds=task.u_bounds,
+        x_bounds=task.x_bounds,
+        boundary=task.boundary_times(T),
+        passive_tolerance=spec.passive_residual,
+        bound_tolerance=spec.bounds,
+    )
+
+
+def refine_verify(
+    problem: Problem,
+    task: TaskOCP,
+    solver: OCPSolver,
+    solution: OCPSolution,
+    *,
+    trajectory_of: TrajectoryOf = make_trajectory,
+    log: Callable[[str], None] = lambda _msg: None,
+) -> Planned:
+    """Refine a converged solution's mesh (when the problem asks), then verify it."""
+    tr = problem.transcription
+    if solution.success and tr.mesh_refinement is not None:
+        log(f"mesh refinement to {tr.mesh_refinement.tolerance:g} N m ...")
+        solution = refine_mesh(solver, solution, tr)
+        log(f"  {solution.disc.N} intervals, T = {solution.T:.6g} s")
+    trajectory = trajectory_of(task, solution)
+    return Planned(solution, trajectory, verify_plan(problem, task, trajectory, solution.T))
+
+
+def solve_refine_verify(
+    problem: Problem,
+    task: TaskOCP,
+    solver: OCPSolver,
+    guess: Guess,
+    schedule: Schedule | None = None,
+    *,
+    trajectory_of: TrajectoryOf = make_trajectory,
+    log: Callable[[str], None] = lambda _msg: None,
+) -> Planned:
+    """Solve from a guess on the problem's uniform mesh, then :func:`refine_verify`."""
+    solution = solver.solve(guess, uniform_fractions(problem.transcription.intervals), schedule)
+    return refine_verify(problem, task, solver, solution, trajectory_of=trajectory_of, log=log)

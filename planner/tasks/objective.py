@@ -1,0 +1,54 @@
+"""The running costs: effort int |u|^2 dt [N^2 m^2 s] and actuator work int |u v| dt [J], the
+latter through slack controls s+ - s- = u v (s+-, >= 0)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..ocp import Constraint
+from ..problem import Problem
+from ..robot import Robot
+
+
+@dataclass
+class Objective:
+    """Costs, weights and the extra controls and constraints they need."""
+
+    u: ca.SX
+    """All OCP controls: the robot's inputs, then the slack pairs."""
+    running: dict[str, ca.Function] = field(default_factory=dict)
+    weights: dict[str, float] = field(default_factory=dict)
+    path: list[Constraint] = field(default_factory=list)
+    slack: int = 0
+    """Slack pairs (one per actuated joint with an energy cost)."""
+
+    def control_bounds(self, u_lower: np.ndarray, u_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of all controls from those of the robot's inputs (slacks are >= 0)."""
+        return (
+            np.r_[u_lower, np.zeros(2 * self.slack)],
+            np.r_[u_upper, np.full(2 * self.slack, np.inf)],
+        )
+
+
+def objective(problem: Problem, robot: Robot, x: ca.SX) -> Objective:
+    spec, nu, nq = problem.objective, robot.nu, robot.nq
+    slack = nu if spec.energy > 0 else 0
+    u = ca.SX.sym("u", nu + 2 * slack)
+    out = Objective(u=u, slack=slack)
+    if spec.effort > 0 or problem.continuation.effort_weights or spec.time > 0:
+        out.running["effort"] = ca.Function("effort", [x, u], [ca.sumsqr(u[:nu])])
+    if slack:
+        v_act = x[nq:][robot.actuated_v.tolist()]
+        s_plus, s_minus = u[nu : nu + slack], u[nu + slack :]
+        out.running["energy"] = ca.Function("energy", [x, u], [ca.sum1(s_plus + s_minus)])
+        out.path.append(
+            Constraint(
+                ca.Function("power_split", [x, u], [u[:nu] * v_act - s_plus + s_minus]), 0.0, 0.0, "power"
+            )
+        )
+    weights = {"time": spec.time, "effort": spec.effort, "energy": spec.energy}
+    out.weights = {k: v for k, v in weights.items() if k == "time" or k in out.running}
+    return out
