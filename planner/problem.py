@@ -401,6 +401,40 @@ class PassivePathSpec(StrictModel):
     )
     starts: int = Field(60, ge=1, description="multistart of the stage targets of an end-effector target [-]")
     seed: int = Field(0, description="random seed of that multistart [-]")
+    orders: Literal["given", "all"] = Field(
+        "all", description="stage orders tried: the given (or default) order only, or every permutation [-]"
+    )
+    horizon_factors: list[Annotated[Number, Field(gt=0)]] = Field(
+        default_factory=lambda: [0.5, 0.75, 1.0, 1.5],
+        min_length=1,
+        description="horizons of the guesses as factors of horizon.guess, tried in this order, short first (free final time) [-]",
+    )
+
+
+class PerturbationSpec(StrictModel):
+    """Every guess scaled by (1 + relative r), r ~ N(0, 1) seeded: a rounding-level change, to
+    test that a result does not hang on the last digits of its start."""
+
+    relative: Number = Field(1e-10, gt=0, le=1e-3, description="size of the relative change [-]")
+    seed: int = Field(0, description="random seed of r [-]")
+
+
+class ScreeningSpec(StrictModel):
+    """Many guesses of one provider (passive path: stage orders x horizons) are solved first on a
+    coarse transcription; the best distinct ones go on to the problem's own transcription."""
+
+    intervals: int = Field(40, ge=2, description="intervals of the coarse transcription [-]")
+    degree: int = Field(3, ge=1, le=9, description="collocation degree of the coarse transcription [-]")
+    keep: int = Field(
+        2, ge=1, description="distinct best coarse solutions solved on the fine transcription [-]"
+    )
+    max_iterations: int = Field(
+        600, ge=1, description="iteration limit of each coarse solve (a start that needs more is dropped) [-]"
+    )
+    agree: int = Field(
+        2, ge=1, description="stop once this many starts reached the best cost so far (within 1e-3) [-]"
+    )
+    min_starts: int = Field(3, ge=1, description="starts screened before the agreement rule may stop [-]")
 
 
 GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart", "passive_path"]
@@ -420,6 +454,10 @@ class GuessSpec(StrictModel):
     multistart: MultistartSpec = Field(default_factory=MultistartSpec)
     simulation: SimulationGuessSpec = Field(default_factory=SimulationGuessSpec)
     passive_path: PassivePathSpec = Field(default_factory=PassivePathSpec)
+    screening: ScreeningSpec = Field(default_factory=ScreeningSpec)
+    perturbation: PerturbationSpec | None = Field(
+        None, description="rounding-level change of every guess (tests of fragility; default none)"
+    )
 
     @model_validator(mode="after")
     def _csv_path(self):

@@ -27,6 +27,7 @@ from . import _mcap
 from ._atomic import write_atomic
 from ._json import json_dumps  # noqa: F401  (its former home)
 from .errors import InputError
+from .splines import hermite_pp, linear_pp, piecewise_constant  # noqa: F401  (piecewise_constant: its former home)
 
 PassiveTorque = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -106,8 +107,8 @@ class Trajectory:
             raise InputError("trajectory samples: times must be strictly increasing, at least 2 samples")
         q, v, a, u = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (q, v, a, u))
         u = u.reshape(len(t), -1)
-        state = _hermite(t, np.hstack([q, v]), np.hstack([v, a]))
-        control = _hold(t, u) if control_hold else _linear(t, u)
+        state = hermite_pp(t, np.hstack([q, v]), np.hstack([v, a]))
+        control = piecewise_constant(t, u) if control_hold else linear_pp(t, u)
         tau_samples = None if tau is None else (t, np.asarray(tau, dtype=float))
         return cls(
             state,
@@ -129,6 +130,7 @@ class Trajectory:
         a: np.ndarray,
         u: np.ndarray,
         *,
+        tau: np.ndarray | None = None,
         passive_torque: bool = True,
         control_hold: bool = False,
     ) -> Trajectory:
@@ -140,11 +142,26 @@ class Trajectory:
             v,
             a,
             u,
+            tau=tau,
             joint_names=robot.joint_names,
             actuated=robot.actuated,
             B=robot.B,
             passive_torque=robot.passive_torque_numeric if passive_torque else None,
             control_hold=control_hold,
+        )
+
+    @classmethod
+    def of_robot_pp(cls, robot, state: PPoly, control: PPoly, knots: np.ndarray | None = None) -> Trajectory:
+        """A trajectory of the robot from polynomials held exactly as a transcription represents
+        them (state x = [q; v], control u), with its passive forces."""
+        return cls(
+            state,
+            control,
+            joint_names=robot.joint_names,
+            actuated=robot.actuated,
+            B=robot.B,
+            passive_torque=robot.passive_torque_numeric,
+            knots=knots,
         )
 
     # ---------------------------------------------------------------- evaluation
@@ -366,30 +383,6 @@ def verify(
         passive_tolerance=passive_tolerance,
         bound_tolerance=bound_tolerance,
     )
-
-
-# -------------------------------------------------------------------- piecewise polynomials
-def _hermite(t: np.ndarray, y: np.ndarray, dy: np.ndarray) -> PPoly:
-    """Cubic Hermite spline through values y and derivatives dy (rows = samples)."""
-    h = np.diff(t)[:, None]
-    y0, y1, d0, d1 = y[:-1], y[1:], dy[:-1], dy[1:]
-    c3 = (2 * (y0 - y1) + h * (d0 + d1)) / h**3
-    c2 = (3 * (y1 - y0) - h * (2 * d0 + d1)) / h**2
-    return PPoly(np.stack([c3, c2, d0, y0]), t)
-
-
-def _linear(t: np.ndarray, y: np.ndarray) -> PPoly:
-    h = np.diff(t)[:, None]
-    return PPoly(np.stack([(y[1:] - y[:-1]) / h, y[:-1]]), t)
-
-
-def _hold(t: np.ndarray, y: np.ndarray) -> PPoly:
-    return PPoly(y[:-1][None], t)
-
-
-def piecewise_constant(breaks: np.ndarray, values: np.ndarray) -> PPoly:
-    """u(t) = values[k] on [breaks[k], breaks[k+1]) (values: intervals x nu)."""
-    return PPoly(np.asarray(values, dtype=float)[None], np.asarray(breaks, dtype=float))
 
 
 def selection_matrix(joint_names: Sequence[str], actuated: Sequence[str]) -> np.ndarray:

@@ -6,7 +6,9 @@ description: >
   (7.81 and 1.90 N m; book: "less than 5 N m"; the book sets no limit): |tau2| <= 7.03 N m,
   |tau3| <= 1.71 N m, so that the TVLQR that tracks the plan, saturated at the staged method's
   peaks, has 10 % of torque left for feedback. (The PAA is not integrable: an error in q1 left at
-  the end of the plan cannot be corrected at rest, so the tracking must not saturate.)
+  the end of the plan cannot be corrected at rest, so the tracking must not saturate.) The
+  passive-path guesses try both stage orders at four horizons; the pipeline screens them on a
+  coarse mesh (T* = 1.562 s, reached from two of the eight starts).
 source: book section 4.3, Table 4.1, (4.102)
 robot:
   name: planar_paa

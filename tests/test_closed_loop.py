@@ -274,9 +274,11 @@ def test_book_3_2_perturbed_case_does_not_reproduce(rewound):
 def test_tvlqr_tracks_the_time_optimal_swing_up():
     """Spong's Acrobot, the time-optimal swing-up planned within 70 % of |u| <= 8 N m, tracked by
     TVLQR (Q = diag(1000, 100, 100, 10), R = 0.1) on a plant saturating at 8 N m: success
-    nominally and in 9 of the 10 +-10 % cases (each mass, each inertia, all together); the
-    joint-2 inertia +10 % case fails (recorded, not hidden); PD + feedforward and feedforward
-    alone fail even nominally."""
+    nominally and in at least 8 of the 10 +-10 % cases (each mass, each inertia, all together),
+    a rate: the joint-2 inertia +10 % case fails with every plan seen, joint-2 mass -10 % with
+    some (plans that differ at rounding level between machines and code versions decide it, so an
+    exact set of cases is not a claim that holds); PD + feedforward and feedforward alone fail
+    even nominally."""
     from planner.problem import Problem
     from planner.robustness import robustness
 
@@ -289,7 +291,7 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     ten = [k for k in by if k[0] == "tvlqr" and "10 %" in k[1]]
     assert len(ten) == 10
     failing = sorted(k[1] for k in ten if not by[k])
-    assert failing == ["joint2 inertia +10 %"]
+    assert len(failing) <= 2 and "joint2 inertia +10 %" in failing, failing
     assert not by[("pd", "nominal")] and not by[("feedforward", "nominal")]
     nominal = next(r for r in study.runs if r.controller == "tvlqr" and r.case == "nominal")
     assert nominal.scores.final_error < 1e-6 and nominal.scores.max_abs_u <= 8.0 + 1e-12

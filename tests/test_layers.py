@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "planner"
-BASE = {"errors", "_atomic", "_json", "_version", "angles", "options"}
+BASE = {"errors", "_atomic", "_json", "_version", "angles", "options", "splines"}
 
 UPSTREAM: dict[str, set[str]] = {
     "_version": set(),
@@ -21,6 +21,7 @@ UPSTREAM: dict[str, set[str]] = {
     "_json": set(),
     "angles": set(),
     "options": set(),
+    "splines": set(),
     "problem": {"errors", "options"},
     "_bridge": BASE,
     "codegen": BASE | {"_bridge"},

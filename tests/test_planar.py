@@ -34,7 +34,7 @@ from planner.methods.target_angles import (
     two_stage_targets,
 )
 from planner.planning import plan
-from planner.problem import Problem
+from planner.problem import PerturbationSpec, Problem
 from planner.tasks import build_ocp, load_robot
 from planner.trajectory import verify
 
@@ -211,10 +211,15 @@ def test_passive_path_guess_is_dynamically_consistent(paa, paa_targets):
     ]
 
 
-def _optimal_vs_staged(name, robot, stages, target, lam, Q, R):
-    """Plan the problem, run the staged method, then track the plan with TVLQR saturated at the
-    staged method's own peak torques (equal peak torque at most, by construction)."""
-    result = plan(Problem.from_yaml(PROBLEMS / f"{name}.yaml"))
+@pytest.fixture(scope="module")
+def book_4_3_plan():
+    return plan(Problem.from_yaml(PROBLEMS / "book_4_3_planar_paa.yaml"))
+
+
+def _optimal_vs_staged(name, robot, stages, target, lam, Q, R, result=None):
+    """Plan the problem (unless planned), run the staged method, then track the plan with TVLQR
+    saturated at the staged method's own peak torques (equal peak torque at most, by construction)."""
+    result = result or plan(Problem.from_yaml(PROBLEMS / f"{name}.yaml"))
     assert result.solved, result.reason
     staged, _, _ = run_staged(robot, stages, target, 30.0, lam=lam)
     traj = result.trajectory
@@ -249,11 +254,13 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
 
 
 @pytest.mark.slow
-def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets):
+def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets, book_4_3_plan):
     """4.3: minimum time under 90 % of the staged method's peak torques (7.03, 1.71 N m), all
-    active joints at once: T* = 2.0305 s (2e-3). Tracked with TVLQR saturated at the staged peaks
-    (7.806, 1.897 N m): within 1 mm of (1.7, -1.2) m at 2.01 s vs the staged method's 17.78 s
-    (ratio 0.113 < 0.15) at no higher peak torques; final error < 1e-3 m, M_p v below 1e-9."""
+    active joints at once: T* = 1.562 s (1e-3; the screened passive-path guesses reach this basin
+    from several stage-order and horizon starts; the single guess of the first wave ended at
+    2.0305 s, or 1.9729 s on another machine). Tracked with TVLQR saturated at the staged peaks
+    (7.806, 1.897 N m): within 1 mm of (1.7, -1.2) m at 1.55 s vs the staged method's 17.78 s
+    (ratio 0.087 < 0.1) at no higher peak torques; final error < 1e-3 m, M_p v below 1e-9."""
     stages = [{"joint2": paa_targets.targets["joint2"]}, {"joint3": paa_targets.targets["joint3"]}]
     result, staged, ours = _optimal_vs_staged(
         "book_4_3_planar_paa",
@@ -263,15 +270,43 @@ def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets)
         1.9,
         [1000, 1000, 1000, 100, 100, 100],
         0.01,
+        book_4_3_plan,
     )
-    assert result.trajectory.duration == pytest.approx(2.0305, abs=2e-3)
+    assert result.trajectory.duration == pytest.approx(1.562, abs=1e-3)
+    coarse = [row["T"] for row in result.screening.rows if row["success"]]
+    assert sum(abs(T - min(coarse)) < 1e-3 * min(coarse) for T in coarse) >= 2  # not one lucky start
     assert staged.time_to_target == pytest.approx(17.78, abs=0.05)
-    assert ours.time_to_target / staged.time_to_target < 0.15
+    assert ours.time_to_target / staged.time_to_target < 0.1
+    assert ours.time_to_target == pytest.approx(1.55, abs=0.005)
+    assert ours.max_abs_u["joint2"] == pytest.approx(7.12, abs=0.005)
+    assert ours.effort / staged.effort == pytest.approx(1.98, abs=0.005)
+    assert ours.final_error < 1e-5
     for joint in ("joint2", "joint3"):
         assert ours.max_abs_u[joint] <= staged.max_abs_u[joint]
     assert ours.final_error < 1e-3
     assert ours.momentum_drift < 1e-9
     assert staged.final_error < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_book_4_3_minimum_time_does_not_hang_on_rounding(book_4_3_plan, seed):
+    """The 4.3 plan from guesses perturbed at rounding level (every guess scaled by 1 + 1e-10 r,
+    r ~ N(0, 1), seeded) reaches the same T* within 0.1 % with at most twice the NLP iterations
+    (screening and fine solves together). The first wave's single-guess solve did not: on other
+    machines it ended at 1.9729 s after 40 minutes, or at 2.122 s."""
+    problem = Problem.from_yaml(PROBLEMS / "book_4_3_planar_paa.yaml")
+    problem.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
+    perturbed = plan(problem)
+
+    def iterations(result) -> int:
+        return sum(r["iterations"] for r in result.screening.rows) + sum(
+            c.iterations for c in result.candidates
+        )
+
+    assert perturbed.solved, perturbed.reason
+    assert perturbed.trajectory.duration == pytest.approx(book_4_3_plan.trajectory.duration, rel=1e-3)
+    assert iterations(perturbed) <= 2 * iterations(book_4_3_plan)
 
 
 def test_end_point_of_the_book_4_2_target(acrobot):

@@ -105,15 +105,8 @@ class NMPCSlidingMode(Controller):
         robot = self.robot
         q = np.tile(x[: robot.nq], (2, 1))
         z = np.zeros((2, robot.nv))
-        return Trajectory.from_samples(
-            np.array([t, t + self.dt]),
-            q,
-            z,
-            z,
-            np.zeros((2, robot.nu)),
-            joint_names=robot.joint_names,
-            actuated=robot.actuated,
-            B=robot.B,
+        return Trajectory.of_robot(
+            robot, np.array([t, t + self.dt]), q, z, z, np.zeros((2, robot.nu)), passive_torque=False
         )
 
     def end_point(self, q: np.ndarray) -> np.ndarray:
@@ -152,15 +145,14 @@ class NMPCSlidingMode(Controller):
             ]
         )
         A[-1] = 0.0  # the plan ends (near) rest
-        return Trajectory.from_samples(
+        return Trajectory.of_robot(
+            robot,
             t + self.dt * np.arange(self.N + 1),
             X[:, : robot.nq],
             X[:, robot.nq :],
             A,
             np.vstack([U, U[-1:]]),
-            joint_names=robot.joint_names,
-            actuated=robot.actuated,
-            B=robot.B,
+            passive_torque=False,
             control_hold=True,
         )
 

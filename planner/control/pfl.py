@@ -26,6 +26,23 @@ from ..trajectory import Trajectory
 from .base import Controller
 
 
+def dynamics_terms(robot: Robot, data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """M(q) and n = h(q, v) - tau_passive(q, v) of M a + n = B u (numeric, Pinocchio)."""
+    M = robot.mass_matrix_numeric(q)
+    n = pin.nonLinearEffects(robot.model, data, q, v) - robot.passive_torque_numeric(q, v)
+    return M, n
+
+
+def collocated_torque(
+    M: np.ndarray, n: np.ndarray, p: np.ndarray, a: np.ndarray, w: np.ndarray
+) -> np.ndarray:
+    """The collocated PFL law: u = (M_aa - M_ap M_pp^-1 M_pa) w + n_a - M_ap M_pp^-1 n_p [N m],
+    which makes the active joints' accelerations equal w."""
+    Mpp_inv_Mpa = np.linalg.solve(M[np.ix_(p, p)], M[np.ix_(p, a)])
+    Mpp_inv_np = np.linalg.solve(M[np.ix_(p, p)], n[p])
+    return (M[np.ix_(a, a)] - M[np.ix_(a, p)] @ Mpp_inv_Mpa) @ w + n[a] - M[np.ix_(a, p)] @ Mpp_inv_np
+
+
 class _PFL(Controller):
     def __init__(self, robot: Robot, trajectory: Trajectory) -> None:
         super().__init__()
@@ -37,10 +54,7 @@ class _PFL(Controller):
         self._data = robot.model.createData()
 
     def _terms(self, q, v):
-        robot = self.robot
-        M = robot.mass_matrix_numeric(q)
-        n = pin.nonLinearEffects(robot.model, self._data, q, v) - robot.passive_torque_numeric(q, v)
-        return M, n
+        return dynamics_terms(self.robot, self._data, q, v)
 
     def reference(self, t: float):
         traj = self.trajectory
@@ -77,10 +91,7 @@ class CollocatedPFL(_PFL):
         q_ref, v_ref, a_ref = self.reference(t)
         w = self.outer_loop(t, q, v, q_ref, v_ref, a_ref)
         M, n = self._terms(q, v)
-        p, a = self.p, self.a
-        Mpp_inv_Mpa = np.linalg.solve(M[np.ix_(p, p)], M[np.ix_(p, a)])
-        Mpp_inv_np = np.linalg.solve(M[np.ix_(p, p)], n[p])
-        u = (M[np.ix_(a, a)] - M[np.ix_(a, p)] @ Mpp_inv_Mpa) @ w + n[a] - M[np.ix_(a, p)] @ Mpp_inv_np
+        u = collocated_torque(M, n, self.p, self.a, w)
         self.log.append(t, u=u.tolist(), w=w.tolist())
         return u
 

@@ -18,11 +18,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import InputError
 from ..robot import Robot
 from .base import Controller
+from .pfl import collocated_torque, dynamics_terms
 
 
 class StagedLyapunov(Controller):
@@ -82,9 +82,7 @@ class StagedLyapunov(Controller):
             self.switch_times.append(t)
             self._apply(self.stage)
         w = -self.K * (q[a] - self.targets) - self.lam * v[a]
-        M = robot.mass_matrix_numeric(q)
-        n = pin.nonLinearEffects(robot.model, self._data, q, v) - robot.passive_torque_numeric(q, v)
-        Mpp, Mpa, Map, Maa = M[np.ix_(p, p)], M[np.ix_(p, a)], M[np.ix_(a, p)], M[np.ix_(a, a)]
-        u = (Maa - Map @ np.linalg.solve(Mpp, Mpa)) @ w + n[a] - Map @ np.linalg.solve(Mpp, n[p])
+        M, n = dynamics_terms(robot, self._data, q, v)
+        u = collocated_torque(M, n, p, a, w)
         self.log.append(t, u=u.tolist(), stage=self.stage)
         return u

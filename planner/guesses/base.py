@@ -38,6 +38,27 @@ class Provided:
     """|u| <= bound [N m] per actuated joint, for the OCP the guesses are solved in."""
     record: dict[str, Any] = field(default_factory=dict)
     """Results to keep with the plan (``rewinding``, ``search``), by name."""
+    screen: bool = False
+    """Many raw guesses: solve them on the coarse transcription first (``initial_guess.screening``)
+    and keep the best distinct ones."""
+
+
+def perturbed(guess: Guess, relative: float, rng: np.random.Generator) -> Guess:
+    """The guess with its state, control and horizon each scaled by (1 + relative r), r ~ N(0, 1)
+    drawn once per component (a rounding-level change of the start)."""
+    x0 = np.atleast_2d(guess.state(np.zeros(1)))
+    u0 = np.atleast_2d(guess.control(np.zeros(1)))
+    sx = 1.0 + relative * rng.standard_normal(x0.shape[1])
+    su = 1.0 + relative * rng.standard_normal(u0.shape[1])
+    sT = 1.0 + relative * rng.standard_normal()
+    state, control = guess.state, guess.control
+    return Guess(
+        lambda t: np.atleast_2d(state(t)) * sx,
+        lambda t: np.atleast_2d(control(t)) * su,
+        guess.T * sT,
+        guess.label,
+        {**guess.info, "perturbed": relative},
+    )
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ kinematic: it still starts and ends at rest, at the targets.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -46,6 +47,8 @@ def _quintic(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     )
 
 
+# 81 lines: the staged active motion and the momentum integration of the passive joints, one
+# sample loop.
 def passive_path(
     robot: Robot,
     x0: np.ndarray,
@@ -129,43 +132,81 @@ def passive_path(
     )
 
 
-def passive_path_guess(
+def stage_targets(
     task, stages: list[list[str]] | None = None, *, starts: int = 60, seed: int = 0
-) -> Guess:
-    """The passive-path guess of a task (:class:`planner.tasks.TaskOCP`) over its horizon
-    guess: targets from the final configuration, or the sequential targets of an end-effector
-    final position (``stages`` names the active joints of each stage)."""
+) -> list[dict[str, float]]:
+    """The targets of each stage (``{joint: angle [rad]}``): from the task's final configuration,
+    or the sequential targets of an end-effector final position (``stages`` names the active
+    joints of each stage)."""
     robot: Robot = task.robot
-    ocp = task.ocp
-    T = ocp.T or ocp.T_guess
     x0 = task.x0_guess
     ee = getattr(task, "end_effector", None)
     if ee is None:
         qT = task.xT_guess[: robot.nq]
         groups = stages or [list(robot.actuated)]
-        plan = [{j: float(qT[robot.v_index(j)]) for j in group} for group in groups]
-    else:
-        frame, target = ee
-        groups = stages or [[j] for j in robot.actuated]
-        if any(len(g) != 1 for g in groups) or len(groups) != 2:
-            raise ProblemError(
-                "initial_guess.passive_path: an end-effector target needs two stages of one active joint each "
-                f"(the book's sequential scheme), got {groups}"
-            )
-        found = sequential_targets(
-            robot, target, [g[0] for g in groups], q0=x0[: robot.nq], frame=frame, starts=starts, seed=seed
+        return [{j: float(qT[robot.v_index(j)]) for j in group} for group in groups]
+    frame, target = ee
+    groups = stages or [[j] for j in robot.actuated]
+    if any(len(g) != 1 for g in groups) or len(groups) != 2:
+        raise ProblemError(
+            "initial_guess.passive_path: an end-effector target needs two stages of one active joint each "
+            f"(the book's sequential scheme), got {groups}"
         )
-        plan = [{g[0]: found.targets[g[0]]} for g in groups]
-    trajectory = passive_path(robot, x0, plan, T)
-    guess = from_trajectory(trajectory, ocp.nu, "passive path")
-    guess.info = {"stages": plan}
+    found = sequential_targets(
+        robot, target, [g[0] for g in groups], q0=x0[: robot.nq], frame=frame, starts=starts, seed=seed
+    )
+    return [{g[0]: found.targets[g[0]]} for g in groups]
+
+
+def guess_of_plan(task, plan: list[dict[str, float]], T: float) -> Guess:
+    """The passive-path guess through the stage targets ``plan`` over a horizon T [s]."""
+    trajectory = passive_path(task.robot, task.x0_guess, plan, T)
+    guess = from_trajectory(trajectory, task.ocp.nu, "passive path")
+    guess.info = {"stages": plan, "order": " then ".join("+".join(stage) for stage in plan)}
     return guess
 
 
+def passive_path_guess(
+    task, stages: list[list[str]] | None = None, *, starts: int = 60, seed: int = 0
+) -> Guess:
+    """The passive-path guess of a task (:class:`planner.tasks.TaskOCP`) over its horizon guess
+    (:func:`stage_targets`, then :func:`guess_of_plan`)."""
+    plan = stage_targets(task, stages, starts=starts, seed=seed)
+    return guess_of_plan(task, plan, task.ocp.T or task.ocp.T_guess)
+
+
+def stage_orders(task, stages: list[list[str]] | None, orders: str) -> list[list[list[str]] | None]:
+    """The stage lists to try: the given (or default) one, and with ``orders="all"`` every
+    permutation of its stages."""
+    robot: Robot = task.robot
+    if stages is None:
+        groups = [list(robot.actuated)] if task.end_effector is None else [[j] for j in robot.actuated]
+    else:
+        groups = [list(g) for g in stages]
+    if orders == "given" or len(groups) == 1:
+        return [stages]
+    return [stages] + [list(p) for p in itertools.permutations(groups) if list(p) != groups]
+
+
 def provide(request: GuessRequest) -> Provided:
+    """The passive-path guesses: every stage order (``orders``) at every horizon factor
+    (``horizon_factors`` of the horizon guess, free final time), for the pipeline to screen."""
     spec = request.problem.initial_guess.passive_path
+    task = request.task
     request.log("passive path: active joints in stages, passive joints from the conserved momentum ...")
-    return Provided([passive_path_guess(request.task, spec.stages, starts=spec.starts, seed=spec.seed)])
+    factors = spec.horizon_factors if task.ocp.T is None else [1.0]
+    plans = [
+        stage_targets(task, s, starts=spec.starts, seed=spec.seed)
+        for s in stage_orders(task, spec.stages, spec.orders)
+    ]
+    guesses = []
+    for factor in factors:  # interleaved: every order at one horizon before the next horizon
+        for plan in plans:
+            T = (task.ocp.T or task.ocp.T_guess) * factor
+            guess = guess_of_plan(task, plan, T)
+            guess.label = f"passive path ({guess.info['order']}, T = {T:.3g} s)"
+            guesses.append(guess)
+    return Provided(guesses, screen=len(guesses) > 1)
 
 
 __all__ = ["passive_path", "passive_path_guess"]

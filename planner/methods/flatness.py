@@ -398,17 +398,7 @@ def rest_to_rest(
     )
     # tau = B u + tau_passive (springs, damping, friction of the active joints)
     passive = np.array([robot.passive_torque_numeric(qi, vi) for qi, vi in zip(q, v, strict=True)])
-    trajectory = Trajectory.from_samples(
-        t,
-        q,
-        v,
-        a,
-        (tau - passive)[:, robot.actuated_v],
-        joint_names=robot.joint_names,
-        actuated=robot.actuated,
-        B=robot.B,
-        passive_torque=robot.passive_torque_numeric,
-    )
+    trajectory = Trajectory.of_robot(robot, t, q, v, a, (tau - passive)[:, robot.actuated_v])
     return FlatnessPlan(t, flat, motion, q, v, a, tau, trajectory, robot.passive_v.copy())
 
 

@@ -242,6 +242,8 @@ def two_stage_final(
     return q_mid, sequential_final(robot, q_mid, [virtual]), T1
 
 
+# Longer than 80 lines: the book's 4.4 scheme (stage-1 simulation, then the virtual joint's
+# root finding) with its argument checks, kept together as the text states it.
 def two_stage_targets(
     robot: Robot,
     target: Sequence[float],

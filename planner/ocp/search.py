@@ -33,6 +33,8 @@ class SearchResult:
     seed: int
 
 
+# Longer than 80 lines: one start (random arcs, rollout, solve) inline in the loop; the global
+# search of the planning issue (parallel starts behind an executor) replaces it.
 def multistart(
     ocp: OCP,
     x0: np.ndarray,

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import PPoly
 
+from ..splines import hermite_pp
 from .integrators import rk4
 from .problem import OCP
 
@@ -58,15 +59,6 @@ def _pp_from_nodes(breaks: np.ndarray, nodes: np.ndarray, values: np.ndarray) ->
     scale = h[:, None, None] ** -np.arange(n)[None, :, None]
     c = (coeff_sigma * scale).transpose(1, 0, 2)[::-1]  # (n, K, m), highest power first
     return PPoly(c, breaks)
-
-
-def hermite_pp(breaks: np.ndarray, y: np.ndarray, dy: np.ndarray) -> PPoly:
-    """Cubic Hermite spline (values y, derivatives dy, rows = breaks)."""
-    h = np.diff(breaks)[:, None]
-    y0, y1, d0, d1 = y[:-1], y[1:], dy[:-1], dy[1:]
-    c3 = (2 * (y0 - y1) + h * (d0 + d1)) / h**3
-    c2 = (3 * (y1 - y0) - h * (2 * d0 + d1)) / h**2
-    return PPoly(np.stack([c3, c2, d0, y0]), breaks)
 
 
 # ------------------------------------------------------------------------- discretized NLP
@@ -168,6 +160,8 @@ class Transcription(ABC):
         N, m = len(breaks) - 1, len(taus)
         return Z.reshape(N, m * ocp.nx).T  # column k: the interval's interior states stacked
 
+    # Longer than 80 lines: the NLP's variable layout, constraints and bounds are built in one pass
+    # so that their index arithmetic stays side by side; split it only with a bit-for-bit check.
     def build(
         self,
         ocp: OCP,

@@ -14,7 +14,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import numpy as np
+
 from ..guesses import PROVIDERS, GuessRequest, guess_types, linear_guess
+from ..guesses.base import perturbed
 from ..ocp.guess import Guess
 from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
 from ..problem import Problem
@@ -23,6 +26,7 @@ from ..tasks import TaskOCP, build_ocp, load_robot
 from .candidates import Candidate, better
 from .continuation import continuation_schedule
 from .result import PlanResult
+from .screening import screen
 from .steps import Planned, ocp_solver, refine_verify, transcription_of
 
 Log = Callable[[str], None]
@@ -41,7 +45,13 @@ class _Candidates:
     def solve(self, guess: Guess) -> None:
         tr = self.problem.transcription
         self.say(f"solving from the {guess.label} guess ({tr.method}, N = {tr.intervals}) ...")
-        solution = self.solver.solve(guess, self.fractions, self.schedule)
+        # a screened guess is a converged coarse solution: no continuation, and the solver starts
+        # near the optimum (as in mesh refinement); cold if that fails
+        converged = bool(guess.info.get("converged"))
+        schedule = Schedule.single() if converged else self.schedule
+        solution = self.solver.solve(guess, self.fractions, schedule, warm=converged)
+        if converged and not solution.success:
+            solution = self.solver.solve(guess, self.fractions, schedule)
         self.rows.append(Candidate.of(guess.label, solution))
         self.say(
             f"  {guess.label}: {solution.result.status}, T = {solution.T:.6g} s, cost = {solution.cost:.6g}"
@@ -65,24 +75,29 @@ def plan(
     task = build_ocp(problem, robot)
     transcription_of(problem.transcription)  # a bad transcription fails before any guess is made
     types = guess_types(problem)
+    schedule = continuation_schedule(problem)
+    perturb = _perturbation(problem)
     records: dict = {}
     guesses: list[Guess] = []
     for kind in (k for k in types if not PROVIDERS[k].after_candidates):
         provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say))
         if provided.torque_bound is not None:
             task = task.with_torque_bound(provided.torque_bound)
-        guesses += provided.guesses
+        provided.guesses = [perturb(g) for g in provided.guesses]
+        if provided.screen:
+            screened, records["screening"] = screen(problem, task, provided.guesses, schedule, say)
+            guesses += screened
+        else:
+            guesses += provided.guesses
         records.update(provided.record)
-    candidates = _Candidates(
-        problem, ocp_solver(problem, task, progress=progress), continuation_schedule(problem), say
-    )
+    candidates = _Candidates(problem, ocp_solver(problem, task, progress=progress), schedule, say)
     for guess in guesses:
         candidates.solve(guess)
     for kind in (k for k in types if PROVIDERS[k].after_candidates):
         provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say, candidates.best_T))
         records.update(provided.record)
         for guess in provided.guesses:
-            candidates.solve(guess)
+            candidates.solve(perturb(guess))
     if candidates.best is None:  # the search found nothing and no other guess was asked for
         candidates.solve(linear_guess(task))
     planned = refine_verify(problem, task, candidates.solver, candidates.best, log=say)
@@ -98,10 +113,20 @@ def plan(
         verification=planned.verification,
         rewinding=records.get("rewinding"),
         search=records.get("search"),
+        screening=records.get("screening"),
         candidates=candidates.rows,
         winner=candidates.winner,
         total_time_s=time.perf_counter() - started,
     )
+
+
+def _perturbation(problem: Problem) -> Callable[[Guess], Guess]:
+    """Identity, or the rounding-level change of ``initial_guess.perturbation``."""
+    spec = problem.initial_guess.perturbation
+    if spec is None:
+        return lambda guess: guess
+    rng = np.random.default_rng(spec.seed)
+    return lambda guess: perturbed(guess, spec.relative, rng)
 
 
 def outcome(planned: Planned) -> tuple[str, str]:

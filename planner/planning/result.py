@@ -18,6 +18,7 @@ from ..robot import Robot
 from ..tasks import TaskOCP
 from ..trajectory import Trajectory, Verification
 from .candidates import Candidate
+from .screening import Screening
 
 
 @dataclass
@@ -34,6 +35,7 @@ class PlanResult:
     verification: Verification | None
     rewinding: RewindingResult | None = None
     search: SearchResult | None = None
+    screening: Screening | None = None
     candidates: list[Candidate] = field(default_factory=list)
     winner: str = ""
     total_time_s: float = 0.0
@@ -79,6 +81,8 @@ class PlanResult:
                 "best_costs": self.search.costs,
                 "solve_time_s": self.search.solve_time_s,
             }
+        if self.screening is not None:
+            out["screening"] = self.screening.summary()
         out["candidates"] = [c.as_dict() for c in self.candidates]
         out["winner"] = self.winner
         out["steps"] = [s.as_dict() for s in sol.steps] if sol else []

@@ -46,16 +46,9 @@ class SmoothPlan:
 
 def _torque_state_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
     """q, v from the lifted state polynomial; u = its torque states."""
-    robot, nx = task.robot, task.ocp.nx
-    pp = solution.state_pp()
-    return Trajectory(
-        PPoly(pp.c[:, :, :nx], pp.x),
-        PPoly(pp.c[:, :, nx:], pp.x),
-        joint_names=robot.joint_names,
-        actuated=robot.actuated,
-        B=robot.B,
-        passive_torque=robot.passive_torque_numeric,
-        knots=solution.breaks,
+    nx, pp = task.ocp.nx, solution.state_pp()
+    return Trajectory.of_robot_pp(
+        task.robot, PPoly(pp.c[:, :, :nx], pp.x), PPoly(pp.c[:, :, nx:], pp.x), solution.breaks
     )
 
 

@@ -77,17 +77,9 @@ def refine_mesh(solver: OCPSolver, solution: OCPSolution, tr: TranscriptionSpec)
 
 def make_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
     """The robot trajectory of an OCP solution (slack controls dropped)."""
-    robot = task.robot
     breaks = solution.breaks
-    return Trajectory(
-        solution.state_pp(),
-        piecewise_constant(breaks, solution.controls[:, : task.nu]),
-        joint_names=robot.joint_names,
-        actuated=robot.actuated,
-        B=robot.B,
-        passive_torque=robot.passive_torque_numeric,
-        knots=breaks,
-    )
+    control = piecewise_constant(breaks, solution.controls[:, : task.nu])
+    return Trajectory.of_robot_pp(task.robot, solution.state_pp(), control, breaks)
 
 
 def verify_plan(problem: Problem, task: TaskOCP, trajectory: Trajectory, T: float) -> Verification:

@@ -25,6 +25,7 @@ def _as_list(name: str, values, n: int) -> list:
     return values
 
 
+# Longer than 80 lines: most of it is the URDF template of one link, which reads best whole.
 def serial_chain(
     n: int,
     masses: Sequence[float] | float,

@@ -70,6 +70,8 @@ def _plant(robot: Robot, perturbations: Perturbations):
     return compiled
 
 
+# Longer than 80 lines: the set-up of saturation, noise, delays, impulses and windows and the
+# loop that applies them in order; the compiled loop of the closed-loop speed issue replaces it.
 def simulate(
     robot: Robot,
     controller,
@@ -217,17 +219,8 @@ def _closed_loop_trajectory(robot: Robot, plant, t, x, u) -> Trajectory:
         u = np.vstack([u[0], u[0]])
     acc = np.array([np.asarray(plant.xdot(xi, ui))[nq:] for xi, ui in zip(x, u)])
     tau = np.array([robot.B @ ui + robot.passive_torque_numeric(xi[:nq], xi[nq:]) for xi, ui in zip(x, u)])
-    return Trajectory.from_samples(
-        t,
-        x[:, :nq],
-        x[:, nq:],
-        acc,
-        u,
-        tau=tau,
-        joint_names=robot.joint_names,
-        actuated=robot.actuated,
-        B=robot.B,
-        control_hold=True,
+    return Trajectory.of_robot(
+        robot, t, x[:, :nq], x[:, nq:], acc, u, tau=tau, passive_torque=False, control_hold=True
     )
 
 

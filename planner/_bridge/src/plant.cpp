@@ -68,13 +68,21 @@ Eigen::VectorXd NumericPlant::xdot_extra(const Eigen::VectorXd& x, const Eigen::
   return out;
 }
 
+namespace {
+// One classical RK4 step of x' = f(x) over dt (the only RK4 of the numeric plant).
+template <typename F>
+Eigen::VectorXd rk4_step(const F& f, const Eigen::VectorXd& x, double dt) {
+  const Eigen::VectorXd k1 = f(x);
+  const Eigen::VectorXd k2 = f(x + 0.5 * dt * k1);
+  const Eigen::VectorXd k3 = f(x + 0.5 * dt * k2);
+  const Eigen::VectorXd k4 = f(x + dt * k3);
+  return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+}  // namespace
+
 Eigen::VectorXd NumericPlant::step(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                    const Eigen::VectorXd& tau_extra, double dt) {
-  const Eigen::VectorXd k1 = xdot_extra(x, u, tau_extra);
-  const Eigen::VectorXd k2 = xdot_extra(x + 0.5 * dt * k1, u, tau_extra);
-  const Eigen::VectorXd k3 = xdot_extra(x + 0.5 * dt * k2, u, tau_extra);
-  const Eigen::VectorXd k4 = xdot_extra(x + dt * k3, u, tau_extra);
-  return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  return rk4_step([&](const Eigen::VectorXd& z) { return xdot_extra(z, u, tau_extra); }, x, dt);
 }
 
 void NumericPlant::set_inertial_parameters(const Eigen::VectorXd& theta) {
@@ -130,11 +138,7 @@ Eigen::MatrixXd NumericPlant::rollout(const Eigen::VectorXd& x0, const Eigen::Ma
   Eigen::VectorXd x = x0;
   auto f = [&](const Eigen::VectorXd& z) { return xdot(z, u0 - K * z); };
   for (long k = 0; k < steps; ++k) {
-    const Eigen::VectorXd k1 = f(x);
-    const Eigen::VectorXd k2 = f(x + 0.5 * dt * k1);
-    const Eigen::VectorXd k3 = f(x + 0.5 * dt * k2);
-    const Eigen::VectorXd k4 = f(x + dt * k3);
-    x += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    x = rk4_step(f, x, dt);
     xs.push_back(x);
     if (!x.allFinite()) break;
     if ((stop == 1 && inside(x, center, tolerance, false)) || (stop == 2 && inside(x, center, tolerance, true)) ||
