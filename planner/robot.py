@@ -76,6 +76,22 @@ def _read_urdf(path_or_xml: str | Path) -> tuple[str, str]:
     return path.read_text(), f"URDF file '{path}'"
 
 
+def _with_implicit_world(urdf_xml: str, label: str) -> str:
+    """The URDF with ``<link name="world"/>`` declared when a joint names ``world`` as its parent
+    without the file declaring it (as Drake and other tools read such files, and many published
+    URDFs rely on it): its joint then fixes the robot to the universe."""
+    try:
+        root = ET.fromstring(urdf_xml)
+    except ET.ParseError as exc:
+        raise RobotError(f"{label}: malformed XML ({exc})") from None
+    links = {link.get("name") for link in root.iter("link")}
+    parents = {p.get("link") for joint in root.iter("joint") for p in joint.iter("parent")}
+    if "world" in parents and "world" not in links:
+        root.insert(0, ET.Element("link", {"name": "world"}))
+        return ET.tostring(root, encoding="unicode")
+    return urdf_xml
+
+
 def _parse_model(urdf_xml: str, label: str) -> pin.Model:
     try:
         ET.fromstring(urdf_xml)
@@ -186,6 +202,7 @@ class Robot:
             RobotError: a missing file, malformed XML, an unknown joint, an invalid option.
         """
         urdf_xml, label = _read_urdf(path_or_xml)
+        urdf_xml = _with_implicit_world(urdf_xml, label)
         model = _parse_model(urdf_xml, label)
         names = list(model.names)[1:]
         if actuated is None:

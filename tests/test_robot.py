@@ -257,3 +257,31 @@ def test_unknown_robot_name_lists_valid_ones():
         robots.load("example-robot-data:nope")
     assert "example-robot-data:double_pendulum" in robots.names()
     assert robots.names()[: len(BUILTIN)] == list(BUILTIN)
+
+
+def _with_fixed_world_joint(declare_world: bool) -> str:
+    """Spong's Acrobot URDF with its base fixed to a parent link ``world`` (declared or not)."""
+    text = (robots.models_dir() / "spong_acrobot.urdf").read_text()
+    joint = '<joint name="fix" type="fixed"><parent link="world"/><child link="base"/></joint>'
+    link = '<link name="world"/>' if declare_world else ""
+    return text.replace('<link name="base"/>', f'{link}<link name="base"/>{joint}', 1)
+
+
+def test_an_undeclared_world_link_is_the_universe():
+    """Many published URDFs fix their base to a parent link ``world`` that they do not declare
+    (Drake reads it as the world): it loads, with the same joints and the same dynamics as the
+    file that declares it."""
+    implicit = planner.Robot.from_urdf(_with_fixed_world_joint(False), actuated=["joint2"])
+    explicit = planner.Robot.from_urdf(_with_fixed_world_joint(True), actuated=["joint2"])
+    assert implicit.joint_names == explicit.joint_names == ["joint1", "joint2"]
+    q, v, u = np.array([0.3, -0.7]), np.array([0.2, 0.1]), np.array([0.5])
+    assert np.array_equal(
+        implicit.forward_dynamics_numeric(q, v, u), explicit.forward_dynamics_numeric(q, v, u)
+    )
+
+
+def test_another_undeclared_parent_link_is_still_refused():
+    """Only ``world`` is implicit: a joint whose parent link is missing otherwise is an error."""
+    broken = _with_fixed_world_joint(False).replace('<parent link="world"/>', '<parent link="table"/>')
+    with pytest.raises(RobotError, match="not a valid URDF"):
+        planner.Robot.from_urdf(broken)

@@ -144,4 +144,4 @@ def outcome(planned: Planned) -> tuple[str, str]:
     return "solved", "converged and verified"
 
 
-__all__ = ["PlanResult", "TaskOCP", "outcome", "plan"]
+__all__ = ["PlanResult", "outcome", "plan"]

@@ -25,23 +25,16 @@ from ..ocp.guess import Guess
 from ..ocp.solve import OCPSolution, OCPSolver
 from ..problem import Problem
 from ..tasks import TaskOCP, build_ocp, load_robot, with_torque_states
-from ..trajectory import Trajectory, Verification
-from .steps import solve_refine_verify, solver_settings, transcription_of
+from ..trajectory import Trajectory
+from .steps import Planned, solve_refine_verify, solver_settings, transcription_of
 
 
 @dataclass
-class SmoothPlan:
-    """A solve of :func:`smooth_rest_to_rest`."""
+class SmoothPlan(Planned):
+    """A solve of :func:`smooth_rest_to_rest`: its trajectory has q, v from the state polynomial
+    and u = the torque states (continuous, zero at both ends)."""
 
-    task: TaskOCP
-    solution: OCPSolution
-    trajectory: Trajectory
-    """q, v from the state polynomial; u = the torque states (continuous, zero at both ends)."""
-    verification: Verification
-
-    @property
-    def solved(self) -> bool:
-        return self.solution.success and self.verification.ok
+    task: TaskOCP | None = None
 
 
 def _torque_state_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
@@ -95,4 +88,4 @@ def smooth_rest_to_rest(
     planned = solve_refine_verify(
         problem, task, solver, _start(task, guess), trajectory_of=_torque_state_trajectory
     )
-    return SmoothPlan(task, planned.solution, planned.trajectory, planned.verification)
+    return SmoothPlan(planned.solution, planned.trajectory, planned.verification, task=task)
