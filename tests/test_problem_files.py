@@ -229,3 +229,60 @@ def test_cli_subprocess_prints_one_line_and_no_traceback(tmp_path):
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert "field 'horizon'" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def _shipped(name: str) -> dict:
+    return yaml.safe_load((Path(__file__).parents[1] / "problems" / f"{name}.yaml").read_text())
+
+
+def _position_limit(d):
+    d["robot"]["joints"]["joint1"] = {"position_limits": [-3.1415926, 3.1415926]}  # pi is 2.7e-8 outside
+
+
+def _velocity_limit(d):
+    d["robot"]["all_joints"]["velocity_limit"] = 2.0
+    d["task"]["final"]["v"] = [0, 5]
+
+
+def _not_an_equilibrium(d):
+    d["task"]["final"]["q"] = [0.5, 0]
+
+
+@pytest.mark.parametrize(
+    "name, damage, expected",
+    [
+        (
+            "spong_acrobot_min_time",
+            _position_limit,
+            "'task.initial.q.joint1': 3.141592654 rad is outside the position_limits of joint 'joint1' "
+            "[-3.1415926, 3.1415926] rad",
+        ),
+        (
+            "spong_acrobot_min_time",
+            _velocity_limit,
+            "'task.final.v.joint2': 5 rad/s is outside the velocity_limit of joint 'joint2' [-2, 2] rad/s",
+        ),
+        (
+            "spong_acrobot_min_time",
+            _not_an_equilibrium,
+            "not an equilibrium: passive joint 'joint1' would need -11.75 N m to stay at rest",
+        ),
+        (
+            "book_3_1_pendubot_swing_up",
+            lambda d: d["task"]["final"].update(q=["pi/2", "-pi/2"]),
+            "holding the final rest state needs 3.499 N m at joint 'joint1', above its effort limit 2 N m",
+        ),
+    ],
+)
+def test_what_no_solver_can_fix_is_refused_before_solving(tmp_path, capsys, name, damage, expected):
+    """Boundary states outside the limits, and a final rest state that is no equilibrium or needs
+    more than the effort limit to hold: exit 2 at validation (and at the start of a solve), one
+    line naming the joint, the value and the limit. The shipped files pass the same checks
+    (test_shipped_problems_validate)."""
+    data = _shipped(name)
+    damage(data)
+    path = write(tmp_path, data)
+    for command in (["validate", str(path)], ["solve", str(path), "--out", str(tmp_path / "out")]):
+        code, _, err = run_cli(command, capsys)
+        assert code == 2 and err.count("\n") == 1 and expected in err, err
+    assert not (tmp_path / "out" / "trajectory.csv").exists()

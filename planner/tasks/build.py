@@ -16,6 +16,7 @@ from ..ocp import OCP
 from ..problem import Problem
 from ..robot import Robot
 from .boundary import BoundaryValue, boundary_entries, fixed_values, wrap_constraints
+from .checks import check_boundary_within_limits, check_final_rest_is_held
 from .end_effector import EndPointTarget, end_effector_constraint
 from .entries import StateBound, bounds_of, guess_point
 from .objective import objective
@@ -98,6 +99,9 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     names, nq, nu = robot.joint_names, robot.nq, robot.nu
     initial, final = boundary_entries(problem, names)
     x_lower, x_upper = path_bounds(problem, robot)
+    check_boundary_within_limits(robot, initial, x_lower, x_upper, "initial")
+    check_boundary_within_limits(robot, final, x_lower, x_upper, "final")
+    check_final_rest_is_held(robot, final, robot.effort_limit)
     x = ca.SX.sym("x", 2 * nq)
     initial_constraints = wrap_constraints(initial, x, "initial_wrap")
     final_constraints = wrap_constraints(final, x, "final_wrap")
