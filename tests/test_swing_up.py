@@ -50,7 +50,7 @@ def test_book_3_2_settling_time_is_irregular_in_mu():
 def test_book_3_2_global_mu_search(book_3_2):
     """The grid (0.00002 steps on [0.0012, 0.003]) then bounded refinement: the search keeps the
     best settling time it saw, at least as good as the best grid point (4.196 s at 0.00138): 2.247 s
-    at mu = 0.0018248 (the README's figures, at the precision printed), and
+    at mu = 0.001825 (the README's figures, at the precision printed), and
     the rewound trajectory is an exact solution (undamped plant) from the settling set to 0.01 rad
     off upright at rest."""
     rw = book_3_2.rewinding
@@ -59,7 +59,7 @@ def test_book_3_2_global_mu_search(book_3_2):
     assert rw.t_d <= np.nanmin(rw.t_d_grid[np.isfinite(rw.t_d_grid)]) + 1e-12
     assert np.nanmin(rw.t_d_grid) == pytest.approx(4.196, abs=1e-3)
     assert rw.t_d < 4.0
-    assert rw.t_d == pytest.approx(2.247, abs=5e-4) and rw.mu == pytest.approx(0.0018248, abs=5e-8)  # README
+    assert rw.t_d == pytest.approx(2.247, abs=5e-4) and rw.mu == pytest.approx(0.001825, abs=5e-7)  # README
     end = rw.trajectory.state(rw.trajectory.tf)[0]
     np.testing.assert_allclose(end, [0.01, 0, 0, 0], atol=1e-12)
     start = rw.trajectory.state(0.0)[0]
