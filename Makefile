@@ -30,19 +30,22 @@ demo: $(STAMP)
 	$(VENV)/bin/planner robots --check
 	$(VENV)/bin/planner solve problems/spong_acrobot_min_time.yaml --out results/spong_acrobot_min_time
 
+# Tests run on every core (pytest-xdist; a module's tests stay on one worker, so its fixtures are
+# computed once).
 test: $(STAMP)
-	$(PY) -m pytest; status=$$?; \
+	$(PY) -m pytest -n auto --dist loadscope; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$status
 
 # The fast subset for iteration: everything but the slow reproductions.
 test-fast: $(STAMP)
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -n auto --dist loadscope -m "not slow"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bridge.py
 	$(PY) benchmarks/ocp.py
 	$(PY) benchmarks/closed_loop.py
 	$(PY) benchmarks/nmpc.py
+	$(PY) benchmarks/zoo.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

@@ -8,7 +8,11 @@ every 20 ms from the measured state, nominal parameters) and reports, per contro
 - the solve time (``time.perf_counter`` around the solver call): median, p99 and max [ms];
 - the real-time factor of the whole 10 s loop (10 s / wall-clock time, plant and logging included);
 - the median solve time relative to the generated RTI (the speed-up of code generation and RTI);
-- the final state error, to check that every variant actually does the job.
+- the final state error, to check that every variant actually does the job;
+- the failure counts of the controller's log (``NMPC.counts``): solves that failed (not applied),
+  of which QP failures (real-time iteration only: steps whose KKT residual in their QP exceeds
+  ``qp_tolerance``; sqpmethod reports no QP status, see planner/control/nmpc.py), and the
+  fallback fraction (samples where the last plan or TVLQR ran instead of a new solve).
 
 Python's garbage collector is collected and frozen after the planning (see main); without it,
 full collections of the planner's leftover objects land in the loop and dominate the p99.
@@ -78,7 +82,10 @@ def main() -> None:
         wall = time.perf_counter() - started
         s = timing_summary(controller.log)
         error = float(np.linalg.norm(wrap_angles(result.x[-1], robot.nq)))
-        rows.append((key, label, controller.generated, build, s, wall, error))
+        counts = controller.counts()
+        qp = f"{counts['qp_failures']}" if controller.rti else "–"
+        failures = f"{counts['failures']} / {counts['solves']}, QP {qp}"
+        rows.append((key, label, controller.generated, build, s, wall, error, failures))
     reference = next((r[4]["median"] for r in rows if r[0] == "rti-gen"), rows[0][4]["median"])
     print(
         f"Acrobot tracking NMPC, N = {spec.horizon} x {spec.dt * 1e3:g} ms, {args.duration:g} s closed loop "
@@ -87,15 +94,15 @@ def main() -> None:
     print()
     print(
         "| variant | generated | build [s] | median [ms] | p99 [ms] | max [ms] | median / rti-gen | "
-        "real-time factor | fallback | final error |"
+        "real-time factor | failed solves | fallback | final error |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for _, label, generated, build, s, wall, error in rows:
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for _, label, generated, build, s, wall, error, failures in rows:
         print(
             f"| {label} | {'yes' if generated else 'no'} | {build:.1f} | {s['median'] * 1e3:.3f} | "
             f"{s['p99'] * 1e3:.3f} | "
             f"{s['max'] * 1e3:.3f} | {s['median'] / reference:.1f}x | {args.duration / wall:.1f}x | "
-            f"{s['fallback_fraction'] * 100:.0f} % | {error:.1e} |"
+            f"{failures} | {s['fallback_fraction'] * 100:.0f} % | {error:.1e} |"
         )
 
 

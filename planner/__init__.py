@@ -8,9 +8,10 @@ problems, and an independent Pinocchio plant verifies the results in closed loop
     result = planner.plan(problem)          # a verified planner.Trajectory in result.trajectory
 """
 
-from . import robots  # noqa: E402
+from importlib import import_module
+
 from ._version import __version__
-from .errors import (  # noqa: E402
+from .errors import (
     InputError,
     PlannerError,
     PlanningError,
@@ -19,12 +20,38 @@ from .errors import (  # noqa: E402
     SimulationError,
     SolveError,
 )
-from .planning import PlanResult, plan  # noqa: E402
-from .problem import Problem  # noqa: E402
-from .robot import JointProperties, Robot  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
+
+# The public names load their modules on first use (PEP 562): `planner validate` and other light
+# commands then start without importing the solver stack.
+_LAZY = {
+    "robots": (".robots", None),
+    "CheckReport": (".checking", "CheckReport"),
+    "check": (".checking", "check"),
+    "PlanResult": (".planning", "PlanResult"),
+    "plan": (".planning", "plan"),
+    "Problem": (".problem", "Problem"),
+    "JointProperties": (".robot", "JointProperties"),
+    "Robot": (".robot", "Robot"),
+    "Trajectory": (".trajectory", "Trajectory"),
+}
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'planner' has no attribute {name!r}")
+    module, attribute = _LAZY[name]
+    value = import_module(module, __name__)
+    value = value if attribute is None else getattr(value, attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __all__ = [
+    "CheckReport",
     "InputError",
     "JointProperties",
     "PlanResult",
@@ -38,6 +65,7 @@ __all__ = [
     "SolveError",
     "Trajectory",
     "__version__",
+    "check",
     "plan",
     "robots",
 ]

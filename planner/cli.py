@@ -89,6 +89,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         _override(problem, "transcription.intervals", args.intervals)
     if args.solver is not None:
         _override(problem, "solver.name", args.solver)
+    if args.time_budget is not None:
+        _override(problem, "solver.time_budget", args.time_budget)
     console = _stderr_console(args.quiet)
     live = not args.quiet and sys.stderr.isatty()
     result = plan(problem, progress=live, log=lambda msg: console.print(msg))
@@ -98,6 +100,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     line = (
         f"{result.status}: {problem.name}, T = {summary['final_time']:.6g} s, cost = {summary['cost']:.6g}, "
         f"passive residual {summary['max_passive_residual']:.1e} N m -> {out}"
+        + "".join(f"; {note}" for note in result.robot.limit_notes)
     )
     if result.solved:
         print(line)
@@ -114,8 +117,22 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     build_ocp(problem, robot)  # boundary conditions, joints and frames are checked here
     print(
         f"{args.problem}: valid ({problem.name}: {robot.name}, {problem.task.kind}, {problem.transcription.method})"
+        + "".join(f"; {note}" for note in robot.limit_notes)
     )
     return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .checking import check, parse_column_map
+
+    problem = _load_problem(args.problem)
+    report = check(args.trajectory, problem, column_map=parse_column_map(args.columns), hold=args.hold)
+    print(report.table())
+    if report.ok:
+        return 0
+    for line in report.failure_lines():
+        print(f"planner check: FAIL {line}", file=sys.stderr)
+    return 1
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
@@ -254,6 +271,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--intervals", type=int, help="override transcription.intervals")
     p.add_argument("--solver", choices=["ipopt", "fatrop", "sqpmethod"], help="override solver.name")
+    p.add_argument(
+        "--time-budget",
+        type=float,
+        metavar="S",
+        help="wall time of the whole plan [s]: the best result within it, reported as such (solver.time_budget)",
+    )
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("validate", help="check a problem file (schema, robot, joints, frames)")
@@ -273,6 +296,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", default="tvlqr", help="controller name (see verify.controllers)")
     p.add_argument("--out", help="output directory")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("check", help="independent check of a trajectory CSV against a problem")
+    p.add_argument("trajectory", help="trajectory CSV (ours, or another tool's with --columns)")
+    p.add_argument("--problem", required=True, help="problem YAML file")
+    p.add_argument(
+        "--columns", help="column map canonical=file_column,..., e.g. time=time,q1=pos1,v1=vel1,u2=tau2"
+    )
+    p.add_argument(
+        "--hold", choices=["linear", "zoh"], default="linear", help="torques between samples (default linear)"
+    )
+    p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("schema", help="print the JSON Schema of problem files")
     p.set_defaults(func=_cmd_schema)

@@ -45,6 +45,12 @@ class NMPCOptions:
     """Iteration cap of the converging solvers [-]."""
     tolerance: float = 1e-6
     """Convergence tolerance of the converging solvers [-]."""
+    qp_max_iterations: int | None = None
+    """sqpmethod only: the QP solver's iteration cap [-] (qrqp ``max_iter``, OSQP ``max_iter``,
+    HPIPM ``iter_max``; None: the defaults of :func:`planner.ocp.options.qp_options`)."""
+    qp_tolerance: float = 1e-6
+    """Real-time iteration only: a step whose KKT residual in the QP it solved exceeds this
+    (relative to the QP's data, see :mod:`planner.control.nmpc`) is a QP failure [-]."""
     u_max: float | Sequence[float] | None = None
     """Torque bounds [N m], a scalar or one per actuated joint (None: ``robot.effort_limit``;
     inf: unbounded)."""

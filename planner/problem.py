@@ -91,6 +91,8 @@ def _number(value: Any) -> Any:
 
 
 Number = Annotated[float, BeforeValidator(_number)]
+LimitNumber = Annotated[float, Field(allow_inf_nan=True), BeforeValidator(_number)]
+"""A number that may be infinite (YAML ``.inf``): a limit, where inf is no limit."""
 
 
 class StrictModel(BaseModel):
@@ -114,21 +116,42 @@ class JointOptions(StrictModel):
         None, gt=0, description="tanh sharpness of the Coulomb friction [s/rad]"
     )
     armature: Number | None = Field(None, ge=0, description="rotor inertia reflected to the joint [kg m^2]")
-    effort_limit: Number | None = Field(
-        None, gt=0, description="actuator torque limit |u| <= effort_limit [N m]"
+    effort_limit: Literal["none"] | LimitNumber | None = Field(
+        None,
+        description="actuator torque limit |u| <= effort_limit [N m] (default: the URDF's <limit effort>; "
+        "'none' or .inf: no limit)",
     )
-    velocity_limit: Number | None = Field(
-        None, gt=0, description="|v| <= velocity_limit along the path [rad/s]"
+    velocity_limit: Literal["none"] | LimitNumber | None = Field(
+        None,
+        description="|v| <= velocity_limit along the path [rad/s] (default: the URDF's <limit velocity>; "
+        "'none' or .inf: no limit)",
     )
-    position_limits: tuple[Number, Number] | None = Field(
-        None, description="[lower, upper] joint angle along the path [rad]"
+    position_limits: Literal["none"] | tuple[LimitNumber, LimitNumber] | None = Field(
+        None,
+        description="[lower, upper] joint angle along the path [rad] (default: the URDF's <limit lower "
+        "upper>, none for continuous joints and for revolute limits of ±pi to rounding; 'none': no limit; "
+        "-.inf or .inf: no limit on that side)",
     )
 
-    @field_validator("position_limits")
+    @field_validator("effort_limit", "velocity_limit", "position_limits", mode="before")
     @classmethod
-    def _ordered(cls, value):
-        if value is not None and not value[0] < value[1]:
-            raise ValueError(f"lower limit must be below the upper limit, got {list(value)} [rad]")
+    def _no_limit(cls, value):
+        if isinstance(value, str) and value.strip().lower() == "none":
+            return "none"
+        return value
+
+    @field_validator("effort_limit", "velocity_limit", "position_limits")
+    @classmethod
+    def _ordered(cls, value, info):
+        if isinstance(value, tuple):
+            if not value[0] < value[1]:
+                raise ValueError(f"lower limit must be below the upper limit, got {list(value)} [rad]")
+            if value == (-math.inf, math.inf):
+                return "none"
+        elif isinstance(value, float) and (math.isnan(value) or value <= 0):
+            raise ValueError(f"{info.field_name} must be > 0 or 'none', got {value}")
+        elif value == math.inf:
+            return "none"
         return value
 
 
@@ -226,7 +249,7 @@ class TaskSpec(StrictModel):
 
     kind: Literal["swing_up", "rest_to_rest", "point_to_point"] = Field(
         "point_to_point",
-        description="swing_up (default guess: rewinding + multistart), rest_to_rest, point_to_point [-]",
+        description="swing_up, rest_to_rest, point_to_point (default guesses: initial_guess.type auto) [-]",
     )
     initial: StateSpec = Field(description="state at t = 0 (q required; v defaults to rest)")
     final: FinalSpec = Field(default_factory=FinalSpec, description="state at t = T (v defaults to rest)")
@@ -288,7 +311,11 @@ class HorizonSpec(StrictModel):
 class MeshRefinementSpec(StrictModel):
     """Add intervals where the dynamics residual between collocation points exceeds a tolerance."""
 
-    tolerance: Number = Field(1e-6, gt=0, description="largest passive-joint torque residual allowed [N m]")
+    tolerance: Number | None = Field(
+        None,
+        gt=0,
+        description="largest passive-joint torque residual allowed (default: 1e-6 x max(1, largest torque limit / 10 N m)) [N m]",
+    )
     max_rounds: int = Field(10, ge=1, description="refinement rounds, each re-solving warm-started [-]")
     max_intervals: int = Field(6000, ge=2, description="stop refining beyond this many intervals [-]")
     samples_per_interval: int = Field(20, ge=2, description="residual samples per interval [-]")
@@ -299,14 +326,25 @@ class TranscriptionSpec(StrictModel):
         "radau",
         description="direct collocation (radau, legendre), hermite_simpson, or multiple_shooting (RK4) [-]",
     )
-    intervals: int = Field(100, ge=2, le=20000, description="number of intervals N [-]")
-    degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree d [-]")
+    intervals: int = Field(60, ge=2, le=20000, description="number of intervals N [-]")
+    degree: int = Field(
+        5,
+        ge=1,
+        le=9,
+        description=(
+            "collocation polynomial degree d (default 5: a minimum-time swing-up refines to a 1e-6 N m residual "
+            "on ~150 to 300 intervals, against ~1500 to 3000 at degree 3) [-]"
+        ),
+    )
     rk4_steps: int = Field(4, ge=1, le=100, description="RK4 sub-steps per interval (multiple shooting) [-]")
     interval_lengths: Literal["uniform", "optimized"] = Field(
         "uniform",
         description="uniform h = T/N, or lengths optimized as variables, bounded to 0.2..5 x T/N [-]",
     )
-    mesh_refinement: MeshRefinementSpec | None = Field(None, description="mesh refinement (off if absent)")
+    mesh_refinement: MeshRefinementSpec | None = Field(
+        default_factory=MeshRefinementSpec,
+        description="mesh refinement (default: on, to its default tolerance; null: off)",
+    )
 
 
 # ---------------------------------------------------------------------------- initial guess
@@ -411,6 +449,45 @@ class PassivePathSpec(StrictModel):
     )
 
 
+class RandomPathSpec(StrictModel):
+    """Random smooth paths between the boundary states, screened on a coarse mesh (the default
+    global search of a minimum-time problem; scales from the robot, see planner.guesses.scales)."""
+
+    starts: int = Field(
+        32, ge=1, le=2000, description="random paths generated (screening may stop earlier) [-]"
+    )
+    seed: int = Field(0, description="random seed, recorded in the summary [-]")
+    horizons: tuple[Annotated[Number, Field(gt=0)], Annotated[Number, Field(gt=0)]] = Field(
+        (0.3, 2.0),
+        description="horizons drawn log-uniformly in this range x the robot's horizon estimate [-]",
+    )
+    amplitude: Number = Field(1.0, gt=0, description="standard deviation of the path's sine amplitudes [rad]")
+    intervals_per_period: int = Field(
+        10, ge=2, description="coarse intervals per oscillation period over the longest horizon [-]"
+    )
+    max_iterations: int = Field(
+        150,
+        ge=1,
+        description="NLP iterations of each coarse solve of a start (a start that needs more is dropped) [-]",
+    )
+    agree: int = Field(3, ge=1, description="starts that must reach the best cost before screening stops [-]")
+    min_starts: int = Field(8, ge=1, description="starts screened before the agreement rule may stop [-]")
+    keep: int = Field(
+        4,
+        ge=1,
+        description="distinct coarse basins solved on the fine mesh (the coarse ranking can mislead) [-]",
+    )
+    keep_within: Number = Field(
+        0.1,
+        ge=0,
+        description="a further basin goes on to the fine mesh only within this relative cost of the best [-]",
+    )
+    workers: int | Literal["auto"] = Field(
+        "auto",
+        description="worker processes solving the starts (auto: the usable cores, at most 8; 1: in this process) [-]",
+    )
+
+
 class PerturbationSpec(StrictModel):
     """Every guess scaled by (1 + relative r), r ~ N(0, 1) seeded: a rounding-level change, to
     test that a result does not hang on the last digits of its start."""
@@ -437,7 +514,7 @@ class ScreeningSpec(StrictModel):
     min_starts: int = Field(3, ge=1, description="starts screened before the agreement rule may stop [-]")
 
 
-GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart", "passive_path"]
+GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart", "passive_path", "random"]
 
 
 class GuessSpec(StrictModel):
@@ -445,7 +522,10 @@ class GuessSpec(StrictModel):
 
     type: GuessType | Literal["auto"] | list[GuessType] = Field(
         "auto",
-        description="linear, csv, simulation, rewinding, multistart, passive_path, a list of them, or auto (by task kind) [-]",
+        description=(
+            "linear, csv, simulation, rewinding, multistart, passive_path, random, a list of them, or auto "
+            "(minimum time: random; a swing-up of fixed time: rewinding; else linear) [-]"
+        ),
     )
     path: str | None = Field(
         None, description="CSV trajectory file (type csv), relative to the problem file [path]"
@@ -455,6 +535,7 @@ class GuessSpec(StrictModel):
     simulation: SimulationGuessSpec = Field(default_factory=SimulationGuessSpec)
     passive_path: PassivePathSpec = Field(default_factory=PassivePathSpec)
     screening: ScreeningSpec = Field(default_factory=ScreeningSpec)
+    random: RandomPathSpec = Field(default_factory=RandomPathSpec)
     perturbation: PerturbationSpec | None = Field(
         None, description="rounding-level change of every guess (tests of fragility; default none)"
     )
@@ -494,6 +575,11 @@ class ContinuationSpec(StrictModel):
 class SolverSpec(StrictModel):
     name: Literal["ipopt", "fatrop", "sqpmethod"] = Field("ipopt", description="CasADi NLP solver [-]")
     max_iterations: int = Field(3000, ge=1, description="iteration limit [-]")
+    time_budget: Number | None = Field(
+        None,
+        gt=0,
+        description="wall time of the whole plan; the best result within it is reported as such [s]",
+    )
     tolerance: Number = Field(1e-8, gt=0, description="convergence tolerance [-]")
     options: dict[str, Any] = Field(
         default_factory=dict, description="options passed to the solver, in its own units [-]"
@@ -504,8 +590,10 @@ class VerificationSpec(StrictModel):
     samples_per_interval: int = Field(
         20, ge=20, description="dense resampling for the check, >= 20 per interval [-]"
     )
-    passive_residual: Number = Field(
-        1e-6, gt=0, description="largest passive-joint torque residual accepted [N m]"
+    passive_residual: Number | None = Field(
+        None,
+        gt=0,
+        description="largest passive-joint torque residual accepted (default: 1e-6 x max(1, largest torque limit / 10 N m)) [N m]",
     )
     bounds: Number = Field(
         1e-6, gt=0, description="largest bound or boundary-condition violation accepted [SI]"

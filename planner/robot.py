@@ -48,12 +48,24 @@ class JointProperties:
     """Maximal |torque| of the joint's actuator [N m] (inf: unlimited)."""
     velocity_limit: float = math.inf
     """Maximal |velocity| [rad/s] (inf: unlimited)."""
+    position_limits: tuple[float, float] = (-math.inf, math.inf)
+    """(lower, upper) joint position [rad] (or [m] for a prismatic joint); (-inf, inf): no
+    position limit."""
+
+
+NO_LIMIT = "none"
+"""The value of a limit option meaning "no limit" (as ``position_limits: none`` in a problem file)."""
+
+PI_AS_NO_LIMIT = (math.pi - 1e-6, math.pi + 1e-4)
+"""Symmetric revolute URDF limits with |limit| in this range [rad] are ±pi to rounding: exporters
+write continuous joints that way, so they are read as no position limit."""
 
 
 JOINT_OPTIONS: tuple[str, ...] = tuple(f.name for f in fields(JointProperties))
 
 _NONNEGATIVE = {"stiffness", "damping", "friction", "armature"}
 _POSITIVE = {"friction_sharpness", "effort_limit", "velocity_limit"}
+_LIMITS = {"effort_limit", "velocity_limit", "position_limits"}
 _UNITS = {
     "stiffness": "N m/rad",
     "rest_angle": "rad",
@@ -63,6 +75,7 @@ _UNITS = {
     "armature": "kg m^2",
     "effort_limit": "N m",
     "velocity_limit": "rad/s",
+    "position_limits": "rad",
 }
 
 
@@ -76,14 +89,19 @@ def _read_urdf(path_or_xml: str | Path) -> tuple[str, str]:
     return path.read_text(), f"URDF file '{path}'"
 
 
+def _xml_root(urdf_xml: str, label: str) -> ET.Element:
+    """The parsed URDF, comments kept (they name the sources of the built-in robots)."""
+    try:
+        return ET.fromstring(urdf_xml, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    except ET.ParseError as exc:
+        raise RobotError(f"{label}: malformed XML ({exc})") from None
+
+
 def _with_implicit_world(urdf_xml: str, label: str) -> str:
     """The URDF with ``<link name="world"/>`` declared when a joint names ``world`` as its parent
     without the file declaring it (as Drake and other tools read such files, and many published
     URDFs rely on it): its joint then fixes the robot to the universe."""
-    try:
-        root = ET.fromstring(urdf_xml)
-    except ET.ParseError as exc:
-        raise RobotError(f"{label}: malformed XML ({exc})") from None
+    root = _xml_root(urdf_xml, label)
     links = {link.get("name") for link in root.iter("link")}
     parents = {p.get("link") for joint in root.iter("joint") for p in joint.iter("parent")}
     if "world" in parents and "world" not in links:
@@ -92,11 +110,96 @@ def _with_implicit_world(urdf_xml: str, label: str) -> str:
     return urdf_xml
 
 
-def _parse_model(urdf_xml: str, label: str) -> pin.Model:
+def _continuous_as_revolute(urdf_xml: str, label: str) -> tuple[str, list[str]]:
+    """The URDF with every ``continuous`` joint rewritten as a ``revolute`` joint with no position
+    limit (its axis, origin, effort and velocity kept), and the names of those joints.
+
+    Pinocchio builds a continuous joint as a unit-circle joint (nq = 2, nv = 1); the planner
+    needs nq = nv, with the angle as the coordinate. The rewritten joint has no ``lower`` and
+    ``upper``: :func:`_urdf_limits` reads that as no position limit.
+    """
+    root = _xml_root(urdf_xml, label)
+    names = []
+    for joint in root.iter("joint"):
+        if joint.get("type") != "continuous":
+            continue
+        joint.set("type", "revolute")
+        limit = joint.find("limit")
+        if limit is None:
+            limit = ET.SubElement(joint, "limit")
+        for side in ("lower", "upper"):
+            limit.attrib.pop(side, None)
+        limit.set("effort", limit.get("effort", "0"))
+        limit.set("velocity", limit.get("velocity", "0"))
+        names.append(joint.get("name"))
+    if not names:
+        return urdf_xml, []
+    return ET.tostring(root, encoding="unicode"), names
+
+
+def _limit_value(limit: ET.Element | None, attribute: str, joint: str, label: str) -> float | None:
+    text = None if limit is None else limit.get(attribute)
+    if text is None:
+        return None
     try:
-        ET.fromstring(urdf_xml)
-    except ET.ParseError as exc:
-        raise RobotError(f"{label}: malformed XML ({exc})") from None
+        value = float(text)
+    except ValueError:
+        raise RobotError(
+            f"{label}: joint '{joint}': <limit {attribute}=\"{text}\"> is not a number"
+        ) from None
+    if math.isnan(value):
+        raise RobotError(f"{label}: joint '{joint}': <limit {attribute}=\"{text}\"> is not a number")
+    return value
+
+
+def _urdf_limits(
+    urdf_xml: str, label: str, continuous: Iterable[str]
+) -> tuple[dict[str, dict[str, object]], dict[str, str]]:
+    """Per joint, the URDF's limits as joint options, and notes on how they were read.
+
+    ``<limit lower upper velocity effort>``: velocity="0" and effort="0" mean unspecified; a
+    missing lower or upper means no limit on that side; a ``continuous`` joint has no position
+    limit; symmetric revolute limits of ±pi to rounding (:data:`PI_AS_NO_LIMIT`) and an empty range
+    (lower == upper, as CAD exporters write "not set") are no position limit either, and a note
+    says so.
+    """
+    options: dict[str, dict[str, object]] = {}
+    notes: dict[str, str] = {}
+    continuous = set(continuous)
+    for joint in _xml_root(urdf_xml, label).iter("joint"):
+        name, kind = joint.get("name"), joint.get("type")
+        if kind not in ("revolute", "prismatic"):
+            continue
+        limit = joint.find("limit")
+        values = {a: _limit_value(limit, a, name, label) for a in ("lower", "upper", "velocity", "effort")}
+        opts: dict[str, object] = {}
+        for attribute, option in (("velocity", "velocity_limit"), ("effort", "effort_limit")):
+            if values[attribute] is not None and values[attribute] > 0:
+                opts[option] = values[attribute]
+        lower = -math.inf if values["lower"] is None else values["lower"]
+        upper = math.inf if values["upper"] is None else values["upper"]
+        if name not in continuous:
+            if not lower <= upper:
+                raise RobotError(
+                    f'{label}: joint \'{name}\': <limit lower="{lower:.10g}" upper="{upper:.10g}">: '
+                    "expected lower <= upper"
+                )
+            low, high = PI_AS_NO_LIMIT
+            if kind == "revolute" and abs(lower + upper) <= 1e-6 and low <= upper <= high:
+                notes[name] = f"{name}: URDF limits ±{upper:.10g} read as no position limit"
+                lower, upper = -math.inf, math.inf
+            elif lower == upper:  # CAD exporters write lower="0" upper="0" for "not set"
+                notes[name] = (
+                    f"{name}: URDF limits [{lower:.10g}, {upper:.10g}] (no range) read as no position limit"
+                )
+                lower, upper = -math.inf, math.inf
+        opts["position_limits"] = (lower, upper)
+        options[name] = opts
+    return options, notes
+
+
+def _parse_model(urdf_xml: str, label: str) -> pin.Model:
+    _xml_root(urdf_xml, label)
     try:
         return pin.buildModelFromXML(urdf_xml)
     except Exception as exc:  # Pinocchio raises ValueError or RuntimeError
@@ -138,6 +241,7 @@ class Robot:
         joints: Mapping[str, JointProperties],
         gravity: np.ndarray,
         locked: Mapping[str, float] | None = None,
+        limit_notes: Mapping[str, str] | None = None,
     ) -> None:
         self.name = name
         self.urdf_xml = urdf_xml
@@ -150,6 +254,7 @@ class Robot:
         self.actuated: list[str] = sorted(actuated, key=order.__getitem__)
         self.passive: list[str] = [n for n in self.joint_names if n not in set(self.actuated)]
         self._locked = dict(locked or {})
+        self._limit_notes = {n: t for n, t in (limit_notes or {}).items() if n in self.joints}
         self._data = model.createData()
         self._casadi: _bridge.FunctionSet | None = None
         self._bridge_info: dict | None = None
@@ -161,10 +266,15 @@ class Robot:
         self.B = np.zeros((self.nv, len(self.actuated_v)))
         self.B[self.actuated_v, np.arange(len(self.actuated_v))] = 1.0
 
-        per_dof = {f: np.zeros(self.nv) for f in JOINT_OPTIONS}
+        per_dof = {f: np.zeros(self.nv) for f in JOINT_OPTIONS if f != "position_limits"}
+        lower, upper = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
         for n, props in self.joints.items():
-            for f in JOINT_OPTIONS:
+            for f in per_dof:
                 per_dof[f][dof[n]] = getattr(props, f)
+            if len(dof[n]) == 1:
+                lower[dof[n]], upper[dof[n]] = props.position_limits
+        self.position_lower, self.position_upper = lower, upper
+        """Per velocity coordinate, the joint's lower and upper position limits [rad] (+-inf: none)."""
         self._stiffness = per_dof["stiffness"]
         self._rest = per_dof["rest_angle"]
         self._damping = per_dof["damping"]
@@ -174,6 +284,22 @@ class Robot:
         self.velocity_limit = per_dof["velocity_limit"]
         self.effort_limit = per_dof["effort_limit"][self.actuated_v]
         self.model.armature = self.armature.copy()
+        model_lower, model_upper = self.model.lowerPositionLimit.copy(), self.model.upperPositionLimit.copy()
+        for jm in self.model.joints[1:]:
+            if jm.nq == 1 and jm.nv == 1:  # the model's limits are the robot's (inf: none)
+                model_lower[jm.idx_q], model_upper[jm.idx_q] = lower[jm.idx_v], upper[jm.idx_v]
+        self.model.lowerPositionLimit, self.model.upperPositionLimit = model_lower, model_upper
+
+    @property
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) position limits per velocity coordinate [rad] (-inf, inf: no limit)."""
+        return self.position_lower.copy(), self.position_upper.copy()
+
+    @property
+    def limit_notes(self) -> list[str]:
+        """How the URDF's limits were read where that is not plain, one line per joint (e.g.
+        ``joint1: URDF limits ±3.1415926 read as no position limit``), in model order."""
+        return [self._limit_notes[n] for n in self.joint_names if n in self._limit_notes]
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -196,13 +322,19 @@ class Robot:
             gravity: gravity magnitude [m/s^2] along -z, or a 3-vector (default 9.81).
             **joint_options: any of :data:`JOINT_OPTIONS`, each either one value for every
                 joint or a mapping ``{joint name: value}``; units as in :class:`JointProperties`.
-                ``effort_limit`` defaults to the URDF's effort (0 in a URDF means unspecified).
+                ``effort_limit``, ``velocity_limit`` and ``position_limits`` default to the URDF's
+                ``<limit effort velocity lower upper>`` (see :func:`_urdf_limits`: 0 means
+                unspecified, ±pi to rounding is no position limit); ``"none"`` or inf sets no limit.
+
+        A ``continuous`` joint is read as a revolute joint with no position limit (nq = nv = 1).
 
         Raises:
             RobotError: a missing file, malformed XML, an unknown joint, an invalid option.
         """
         urdf_xml, label = _read_urdf(path_or_xml)
         urdf_xml = _with_implicit_world(urdf_xml, label)
+        urdf_xml, continuous = _continuous_as_revolute(urdf_xml, label)
+        urdf_options, notes = _urdf_limits(urdf_xml, label, continuous)
         model = _parse_model(urdf_xml, label)
         names = list(model.names)[1:]
         if actuated is None:
@@ -215,12 +347,9 @@ class Robot:
                 raise RobotError(f"actuated: unknown joint '{joint}' in {label}; joints are {names}")
         if len(set(actuated)) != len(actuated):
             raise RobotError(f"actuated: joint listed twice in {actuated}")
-        joints = {n: JointProperties() for n in names}
-        for n in names:
-            effort = float(model.effortLimit[model.joints[model.getJointId(n)].idx_v])
-            if effort > 0:
-                joints[n] = replace(joints[n], effort_limit=effort)
+        joints = {n: JointProperties(**urdf_options.get(n, {})) for n in names}
         joints = _apply_joint_options(joints, joint_options, model)
+        notes = {n: t for n, t in notes.items() if n not in _overridden(joint_options, names)}
         robot_name = name or ET.fromstring(urdf_xml).get("name") or "robot"
         return cls(
             name=robot_name,
@@ -229,6 +358,7 @@ class Robot:
             actuated=actuated,
             joints=joints,
             gravity=_gravity_vector(gravity),
+            limit_notes=notes,
         )
 
     def with_options(
@@ -249,6 +379,7 @@ class Robot:
                 raise RobotError(f"actuated: joint listed twice in {actuated}")
         model = self.model.copy()
         joints = _apply_joint_options(dict(self.joints), joint_options, model)
+        overridden = _overridden(joint_options, self.joint_names)
         return Robot(
             name=self.name,
             urdf_xml=self.urdf_xml,
@@ -256,6 +387,7 @@ class Robot:
             actuated=actuated,
             joints=joints,
             gravity=self.gravity,
+            limit_notes={n: t for n, t in self._limit_notes.items() if n not in overridden},
         )
 
     def locked(self, joints: str | Sequence[str], at: float | Sequence[float] = 0.0) -> Robot:
@@ -283,6 +415,7 @@ class Robot:
             joints={n: self.joints[n] for n in keep},
             gravity=self.gravity,
             locked=locked,
+            limit_notes=self._limit_notes,
         )
 
     @staticmethod
@@ -478,18 +611,28 @@ class Robot:
     def random_state(
         self, rng: np.random.Generator, velocity_scale: float = 2.0
     ) -> tuple[np.ndarray, np.ndarray]:
-        """A random (q, v): q uniform within finite, non-degenerate position limits and in
-        [-pi, pi] elsewhere (continuous joints through ``pin.randomConfiguration``)."""
+        """A random (q, v) within the robot's limits: a one-degree-of-freedom joint's q uniform
+        within its position limits when they span at most 2 pi, else within the 2 pi window
+        inside them nearest to [-pi, pi]; v uniform in [-velocity_scale, velocity_scale] clipped to
+        the velocity limits (other joints through ``pin.randomConfiguration``)."""
         lo = self.model.lowerPositionLimit.copy()
         hi = self.model.upperPositionLimit.copy()
         bad = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi - lo <= 0) | (hi - lo > 2 * np.pi)
         lo[bad], hi[bad] = -np.pi, np.pi
+        for jm in self.model.joints[1:]:
+            if jm.nq == 1 and jm.nv == 1:
+                low, high = self.position_lower[jm.idx_v], self.position_upper[jm.idx_v]
+                if high - low > 2 * np.pi:
+                    low = float(np.clip(-np.pi, low, high - 2 * np.pi))
+                    high = low + 2 * np.pi
+                lo[jm.idx_q], hi[jm.idx_q] = low, high
         q = pin.randomConfiguration(self.model, lo, hi)
         q_uniform = rng.uniform(lo, hi)
         for jm in self.model.joints[1:]:
             if jm.nq == jm.nv:  # vector-space joints: seeded sampling
                 q[jm.idx_q : jm.idx_q + jm.nq] = q_uniform[jm.idx_q : jm.idx_q + jm.nq]
-        v = rng.uniform(-velocity_scale, velocity_scale, self.nv)
+        speed = np.minimum(velocity_scale, self.velocity_limit)
+        v = rng.uniform(-speed, speed, self.nv)
         return q, v
 
     def __repr__(self) -> str:
@@ -511,15 +654,7 @@ def _apply_joint_options(
         for joint, v in per_joint.items():
             if joint not in joints:
                 raise RobotError(f"{option}: unknown joint '{joint}'; joints are {names}")
-            try:
-                v = float(v)
-            except (TypeError, ValueError):
-                raise RobotError(
-                    f"{option} of joint '{joint}': expected a number [{_UNITS[option]}], got {v!r}"
-                ) from None
-            if math.isnan(v) or (option in _NONNEGATIVE and v < 0) or (option in _POSITIVE and v <= 0):
-                bound = ">= 0" if option in _NONNEGATIVE else "> 0"
-                raise RobotError(f"{option} of joint '{joint}' must be {bound} [{_UNITS[option]}], got {v}")
+            v = _option_value(option, joint, v)
             jm = model.joints[model.getJointId(joint)]
             if jm.nv != 1 and v != getattr(JointProperties(), option):
                 raise RobotError(
@@ -527,3 +662,43 @@ def _apply_joint_options(
                 )
             joints[joint] = replace(joints[joint], **{option: v})
     return joints
+
+
+def _overridden(options: Mapping[str, object], names: Sequence[str]) -> set[str]:
+    """The joints whose position limits ``options`` set (their URDF notes no longer apply)."""
+    value = options.get("position_limits")
+    if value is None:
+        return set()
+    return set(value) if isinstance(value, Mapping) else set(names)
+
+
+def _option_value(option: str, joint: str, value: object) -> float | tuple[float, float]:
+    """One joint option checked and converted: a number, or (lower, upper) for ``position_limits``;
+    ``"none"`` (any case) for a limit means no limit."""
+    unit = _UNITS[option]
+    if isinstance(value, str) and value.strip().lower() == NO_LIMIT and option in _LIMITS:
+        return (-math.inf, math.inf) if option == "position_limits" else math.inf
+    if option == "position_limits":
+        try:
+            lower, upper = (float(x) for x in value)  # type: ignore[union-attr]
+        except (TypeError, ValueError):
+            raise RobotError(
+                f"position_limits of joint '{joint}': expected (lower, upper) [{unit}] or 'none', "
+                f"got {value!r}"
+            ) from None
+        if math.isnan(lower) or math.isnan(upper) or not lower < upper:
+            raise RobotError(
+                f"position_limits of joint '{joint}': expected lower < upper [{unit}], got ({lower}, {upper})"
+            )
+        return (lower, upper)
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        expected = "a number or 'none'" if option in _LIMITS else "a number"
+        raise RobotError(
+            f"{option} of joint '{joint}': expected {expected} [{unit}], got {value!r}"
+        ) from None
+    if math.isnan(v) or (option in _NONNEGATIVE and v < 0) or (option in _POSITIVE and v <= 0):
+        bound = ">= 0" if option in _NONNEGATIVE else "> 0"
+        raise RobotError(f"{option} of joint '{joint}' must be {bound} [{unit}], got {v}")
+    return v

@@ -222,3 +222,103 @@ def test_nmpc_controllers_are_selectable_from_problem_files():
         warnings.simplefilter("ignore")
         with pytest.raises((ProblemError, ValueError)):
             Problem.model_validate(data)
+
+
+# ------------------------------------------------------------------ failures are visible (issue 12, item 4)
+SATURATING = np.array([0.05, 0.0, 0.0, 0.0])
+"""0.05 rad off the upright: the first plans saturate at 8 N m (active bounds in the RTI's QPs).
+(From 0.08 rad on, with these weights, the RTI's QPs fail and the arm falls: see the NMPC
+docstring on the Gauss-Newton Hessian.)"""
+
+
+def test_nmpc_failure_options_are_input_errors(upright):
+    """qp_max_iterations and qp_tolerance outside their ranges raise InputError naming the field."""
+    _, robot = upright
+    for bad, field in [
+        ({"qp_max_iterations": 0}, "qp_max_iterations"),
+        ({"qp_max_iterations": 2.5}, "qp_max_iterations"),
+        ({"qp_tolerance": 0.0}, "qp_tolerance"),
+        ({"qp_tolerance": float("nan")}, "qp_tolerance"),
+    ]:
+        with pytest.raises(InputError, match=field):
+            NMPC(robot, np.zeros(4), **bad)
+
+
+def test_qp_step_check_accepts_the_qp_step_and_rejects_a_damaged_one(upright):
+    """The RTI's QP check (planner.ocp.receding.qp_step_check) on one real step from 0.05 rad off
+    the upright: the step qrqp returned has a relative KKT residual < 1e-9 (measured ~1e-12);
+    the same step with one torque moved by 1e-3 N m (still within the bounds and x_0, so the
+    old validity check would pass it), or with one gap multiplier moved by 1e-3 of the largest,
+    has a residual > qp_tolerance (1e-6): either is a QP failure."""
+    _, robot = upright
+    c = NMPC(robot, np.zeros(4), Q=[100, 100, 10, 10], warmup_iterations=0)
+    c.reset(0.0, SATURATING)
+    X_ref, U_ref = c.reference_window(0.0)
+    w0, lam_x0, lam_g0 = c._warm_start(0.0, SATURATING, X_ref, U_ref)
+    w0 = np.clip(w0, c.lbw, c.ubw)
+    p = np.concatenate([SATURATING, X_ref.ravel(), U_ref.ravel()])
+    out = c.solver.call([w0, p, c.lbw, c.ubw, c.lbg, c.ubg, lam_x0, lam_g0])
+    w, lam_x, lam_g = (np.asarray(out[i]).ravel() for i in (0, 3, 4))
+    assert c._qp_residual(w0, p, w, lam_x, lam_g) < 1e-9
+    k = c.layout.u_slice(3).start
+    bumped = w.copy()
+    bumped[k] += 1e-3
+    assert c._qp_residual(w0, p, bumped, lam_x, lam_g) > c.qp_tolerance
+    lam_bumped = lam_g.copy()
+    lam_bumped[0] += 1e-3 * np.max(np.abs(lam_g))
+    assert c._qp_residual(w0, p, w, lam_x, lam_bumped) > c.qp_tolerance
+
+
+@pytest.mark.parametrize("codegen", [False, True], ids=["interpreted", "generated"])
+def test_rti_qp_failures_are_counted_and_take_the_fallback(upright, codegen):
+    """A QP iteration cap of 1 (qp_max_iterations, interpreted and generated RTI) from 0.05 rad
+    off the upright, 1 s loop: QP failures are detected (> 0, each row qp_failed with a residual
+    > qp_tolerance, status 'qp_failed', not success, fallback to the last plan or LQR), and
+    counts() sums them; the same run with the default cap has 0 QP failures, 0 fallbacks and
+    residuals < 1e-9."""
+    _, robot = upright
+    runs = {}
+    for cap in (None, 1):
+        c = NMPC(robot, np.zeros(4), Q=[100, 100, 10, 10], codegen=codegen, qp_max_iterations=cap)
+        assert c.generated == codegen
+        result = simulate(robot, c, SATURATING, 1.0, plant_dt=1e-3, control_dt=0.02)
+        assert result.ok
+        runs[cap] = (c, c.counts(), c.log.rows())
+    _, nominal, rows = runs[None]
+    assert nominal["solves"] == 50 and nominal["qp_failures"] == 0 and nominal["fallbacks"] == 0
+    assert max(r["qp_residual"] for r in rows) < 1e-9
+    capped, counts, rows = runs[1]
+    failed = [r for r in rows if r["qp_failed"]]
+    assert counts["qp_failures"] == len(failed) > 0
+    assert counts["fallbacks"] >= counts["qp_failures"] and counts["failures"] >= counts["qp_failures"]
+    for r in failed:
+        assert not (r["qp_residual"] <= capped.qp_tolerance)
+        assert r["status"] == "qp_failed" and not r["success"] and r["fallback"]
+        assert r["fallback_kind"] in ("plan", "lqr")
+
+
+def test_nmpc_sliding_mode_counts_iteration_limited_plans_as_failures():
+    """Book 4.6's planner (problems/nmpc_planar_paa.yaml) with IPOPT capped at 1 iteration, 1 s
+    (10 re-plans): every plan is iteration-limited, none is used (success False, fallback True,
+    the tracker holds the start: |q(1 s) - q(0)| < 1e-6 on the active joints), and counts() says
+    10 failures, 10 iteration-limited; with the problem's own cap the same 1 s has 0 failures."""
+    problem = Problem.from_yaml(ROOT / "problems" / "nmpc_planar_paa.yaml")
+    robot = load_robot(problem)
+    spec = problem.verify
+    target = ("tip", np.array([1.7, -1.2]))
+    counts = {}
+    for cap in (None, 1):
+        c = make_controller("nmpc_ftsm", robot, None, spec, target=target)
+        if cap is not None:
+            c = NMPCSlidingMode(robot, c.target, c.options, max_iterations=cap)
+        r = simulate(robot, c, np.zeros(6), 1.0, plant_dt=spec.plant_dt, control_dt=spec.control_dt)
+        assert r.ok
+        counts[cap] = c.counts()
+        if cap == 1:
+            rows = c.log.rows()
+            assert all(not row["success"] and row["fallback"] for row in rows)
+            assert {row["fallback_kind"] for row in rows} == {"hold"}
+            held = float(np.max(np.abs(r.x[:, robot.actuated_v])))
+            assert held < 1e-6, held
+    assert counts[1] == {"plans": 10, "failures": 10, "iteration_limited": 10, "fallbacks": 10}
+    assert counts[None]["plans"] == 10 and counts[None]["failures"] == 0 and counts[None]["fallbacks"] == 0

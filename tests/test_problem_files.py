@@ -4,10 +4,13 @@ on stderr naming the field, never a traceback)."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -286,3 +289,119 @@ def test_what_no_solver_can_fix_is_refused_before_solving(tmp_path, capsys, name
         code, _, err = run_cli(command, capsys)
         assert code == 2 and err.count("\n") == 1 and expected in err, err
     assert not (tmp_path / "out" / "trajectory.csv").exists()
+
+
+# ---------------------------------------------------------------------------- URDF limits (issue 11)
+EXPORTED_URDF = Path(__file__).parent / "urdf" / "exported_3link.urdf"
+
+
+def _exported_problem(tmp_path: Path, **changes) -> Path:
+    """A minimal swing-up on tests/urdf/exported_3link.urdf (undeclared world, continuous joint1,
+    ±3.1415926 on joint2, ±2.5 rad and 6 rad/s on joint3, transmissions on joints 2 and 3)."""
+    data = {
+        "name": "exported",
+        "robot": {"name": str(EXPORTED_URDF), "gravity": 9.81},
+        "task": {"kind": "swing_up", "initial": {"q": ["pi", "pi", 0]}, "final": {"q": [0, 0, 0]}},
+        "objective": {"time": 1.0, "effort": 1.0e-3},
+    }
+    for key, value in changes.items():
+        data["robot" if key == "joints" else "task"][key] = value
+    return write(tmp_path, data)
+
+
+def _cli(*args: str) -> tuple[subprocess.CompletedProcess, float]:
+    exe = Path(sys.executable).with_name("planner")
+    start = time.perf_counter()
+    proc = subprocess.run([str(exe), *args], capture_output=True, text=True)
+    return proc, time.perf_counter() - start
+
+
+def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
+    """`planner validate` on a boundary state outside the URDF's ±2.5 rad limit of joint3 (or its
+    6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 1 s
+    spent beyond importing the planner (measured against `python -c "import planner.cli"`). The
+    ±pi joint is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the
+    problem file's `position_limits: none` lifts joint3's limit."""
+    final = {"q": [0, 0, 3.0]}
+    proc, wall = _cli("validate", str(_exported_problem(tmp_path, final=final)))
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import planner.cli"], check=True)
+    imports = time.perf_counter() - start
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert (
+        "field 'task.final.q.joint3': 3 rad is outside the position_limits of joint 'joint3' [-2.5, 2.5] rad"
+        in proc.stderr
+    ), proc.stderr
+    assert wall - imports < 1.0, (wall, imports)
+    proc, _ = _cli("validate", str(_exported_problem(tmp_path, final={"q": [0, 0, 0], "v": [0, 0, 7]})))
+    assert (
+        proc.returncode == 2
+        and "7 rad/s is outside the velocity_limit of joint 'joint3' [-6, 6] rad/s" in (proc.stderr)
+    )
+    proc, _ = _cli("validate", str(_exported_problem(tmp_path)))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("\n") == 1
+    assert "valid (exported: exported_3link" in proc.stdout
+    assert "; joint2: URDF limits ±3.1415926 read as no position limit" in proc.stdout
+    moving = {"q": [0, 0, 3.0], "v": [0, 0, 1.0]}  # not at rest: the holding-torque check is off
+    proc, _ = _cli("validate", str(_exported_problem(tmp_path, final=moving)))
+    assert proc.returncode == 2 and "3 rad is outside the position_limits of joint 'joint3'" in proc.stderr
+    lifted = _exported_problem(tmp_path, final=moving, joints={"joint3": {"position_limits": "none"}})
+    proc, _ = _cli("validate", str(lifted))
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize(
+    "options, accepted",
+    [
+        ({"position_limits": "none"}, "none"),
+        ({"position_limits": [-1, "2 deg"]}, (-1.0, math.radians(2))),
+        ({"velocity_limit": float("inf")}, "none"),
+        ({"effort_limit": "None"}, "none"),
+        ({"position_limits": [2, 1]}, None),
+        ({"velocity_limit": 0}, None),
+        ({"position_limits": "unlimited"}, None),
+    ],
+)
+def test_limit_options_take_none_and_inf(tmp_path, capsys, options, accepted):
+    """robot.joints.<name>: 'none' (any case) and .inf are "no limit"; a wrong order, 0 or another
+    word exits 2 naming the field."""
+    data = json.loads(json.dumps(MINIMAL))
+    data["robot"]["joints"] = {"joint2": options}
+    code, _, err = run_cli(["validate", str(write(tmp_path, data))], capsys)
+    if accepted is None:
+        assert code == 2 and "robot.joints.joint2" in err and err.count("\n") == 1, err
+    else:
+        assert code == 0, err
+        value = getattr(Problem.model_validate(data).robot.joints["joint2"], next(iter(options)))
+        assert value == (pytest.approx(accepted, abs=1e-15) if isinstance(accepted, tuple) else accepted)
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])
+def test_shipped_problems_keep_their_state_bounds(path):
+    """Reading the URDFs' limits adds no bound to a shipped problem: the OCP's path bounds of
+    x = [q; v] and its torque bounds are exactly those its problem file states (±inf elsewhere),
+    the transcription's variable bounds of every state node equal them, and IPOPT sees no new
+    finite bound. (A one-off comparison of lbx/ubx/lbg/ubg before and after found them identical.)"""
+    from planner.ocp import make_transcription
+    from planner.tasks import build_ocp, load_robot
+
+    problem = Problem.from_yaml(path)
+    robot = load_robot(problem)
+    task = build_ocp(problem, robot)
+    nq = robot.nq
+    lower, upper = np.full(2 * nq, -np.inf), np.full(2 * nq, np.inf)
+    for j, name in enumerate(robot.joint_names):
+        limits = problem.robot.joint_option(name, "position_limits")
+        if limits is not None:
+            lower[j], upper[j] = limits
+        speed = problem.robot.joint_option(name, "velocity_limit")
+        if speed is not None:
+            lower[nq + j], upper[nq + j] = -speed, speed
+    assert np.array_equal(task.ocp.x_lower, lower) and np.array_equal(task.ocp.x_upper, upper)
+    efforts = [problem.robot.joint_option(n, "effort_limit") or np.inf for n in robot.actuated]
+    assert np.array_equal(task.u_bounds[1], efforts)
+    disc = make_transcription("radau", 3).build(task.ocp, np.full(4, 0.25))
+    X = disc.index["X"][:, 1:-1]
+    assert np.array_equal(disc.lbw[X], np.tile(lower[:, None], (1, X.shape[1])))
+    assert np.array_equal(disc.ubw[X], np.tile(upper[:, None], (1, X.shape[1])))

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
@@ -285,3 +288,146 @@ def test_another_undeclared_parent_link_is_still_refused():
     broken = _with_fixed_world_joint(False).replace('<parent link="world"/>', '<parent link="table"/>')
     with pytest.raises(RobotError, match="not a valid URDF"):
         planner.Robot.from_urdf(broken)
+
+
+# ---------------------------------------------------------------------------- URDF limits (issue 11)
+EXPORTED = Path(__file__).parent / "urdf" / "exported_3link.urdf"
+
+
+def _spong_with_joint1(joint_type: str, limit: str) -> str:
+    """Spong's Acrobot URDF with joint 1 of another type and <limit> (joint axis turned to +x,
+    so that keeping the axis is visible)."""
+    text = (robots.models_dir() / "spong_acrobot.urdf").read_text()
+    head, tail = text.split('<joint name="joint1" type="continuous">', 1)
+    joint1, rest = tail.split("</joint>", 1)
+    joint1 = joint1.replace('<axis xyz="0 1 0"/>', '<axis xyz="1 0 0"/>')
+    joint1 = joint1.replace('<limit effort="0" velocity="0"/>', limit)
+    return f'{head}<joint name="joint1" type="{joint_type}">{joint1}</joint>{rest}'
+
+
+def test_a_continuous_joint_is_a_revolute_joint_without_position_limit():
+    """Pinocchio alone builds a URDF continuous joint with nq = 2, nv = 1; the robot reads it as a
+    revolute joint (nq = nv = 1) with the same axis, effort and velocity and no position limit:
+    its dynamics equal those of the same joint written as revolute with wide limits (to 1e-14)."""
+    continuous = _spong_with_joint1("continuous", '<limit effort="3" velocity="4"/>')
+    revolute = _spong_with_joint1("revolute", '<limit lower="-50" upper="50" effort="3" velocity="4"/>')
+    raw = pin.buildModelFromXML(continuous)  # both joints continuous: unit circles
+    assert (raw.nq, raw.nv) == (4, 2)  # what the rewrite is for
+    robot = planner.Robot.from_urdf(continuous)
+    reference = planner.Robot.from_urdf(revolute)
+    assert (robot.nq, robot.nv) == (2, 2)
+    lower, upper = robot.position_limits
+    assert lower[0] == -np.inf and upper[0] == np.inf and robot.limit_notes == []
+    assert reference.position_limits[1][0] == 50.0
+    assert robot.joints["joint1"].effort_limit == 3.0 and robot.velocity_limit.tolist() == [4.0, np.inf]
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, v, u = rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2), rng.uniform(-1, 1, 1)
+        np.testing.assert_allclose(
+            robot.forward_dynamics_numeric(q, v, u), reference.forward_dynamics_numeric(q, v, u), atol=1e-14
+        )
+        tip, _ = robot.frame_placement_numeric(q, "tip")
+        np.testing.assert_allclose(tip, reference.frame_placement_numeric(q, "tip")[0], atol=1e-14)
+    assert abs(robot.frame_placement_numeric(np.array([0.5, 0.0]), "tip")[0][1]) > 0.1  # axis +x kept
+
+
+def test_urdf_limits_are_read_and_pi_to_rounding_is_no_position_limit():
+    """An exported URDF (undeclared world, a continuous joint, ±3.1415926 on joint2, ±2.5 rad and
+    6 rad/s on joint3, transmissions on joints 2 and 3): the limits are the URDF's exactly,
+    velocity="0" and effort="0" are unspecified, ±pi is no position limit and one note says so."""
+    robot = planner.Robot.from_urdf(EXPORTED)
+    assert robot.actuated == ["joint2", "joint3"] and robot.passive == ["joint1"]  # transmissions
+    lower, upper = robot.position_limits
+    assert lower.tolist() == [-np.inf, -np.inf, -2.5] and upper.tolist() == [np.inf, np.inf, 2.5]
+    assert robot.velocity_limit.tolist() == [np.inf, np.inf, 6.0]
+    assert robot.effort_limit.tolist() == [12.0, 6.0]
+    assert robot.limit_notes == ["joint2: URDF limits ±3.1415926 read as no position limit"]
+    assert robot.model.upperPositionLimit.tolist() == [np.inf, np.inf, 2.5]  # the model agrees
+    rng = np.random.default_rng(0)
+    samples = [robot.random_state(rng) for _ in range(400)]
+    Q, V = np.array([s[0] for s in samples]), np.array([s[1] for s in samples])
+    assert np.all(np.abs(Q[:, 2]) <= 2.5) and np.max(np.abs(Q[:, 2])) > 2.4
+    assert np.all(np.abs(Q[:, :2]) <= np.pi) and np.all(np.abs(V) <= 2.0)
+
+
+@pytest.mark.parametrize(
+    "limits, expected",
+    [
+        ('lower="-3.14159" upper="3.14159"', (-3.14159, 3.14159)),  # 2.7e-6 below pi: a limit
+        ('lower="-3.1415926" upper="3.0"', (-3.1415926, 3.0)),  # not symmetric
+        ('lower="-6.2831853" upper="6.2831853"', (-6.2831853, 6.2831853)),  # two turns: a limit
+        ('lower="-3.1416" upper="3.1416"', (-np.inf, np.inf)),  # pi rounded up: none
+        ('lower="0" upper="0"', (-np.inf, np.inf)),  # CAD exporters' "not set": none
+        ('upper="1.5"', (-np.inf, 1.5)),  # a missing side: no limit on that side
+    ],
+)
+def test_only_pi_to_rounding_is_read_as_no_position_limit(limits, expected):
+    """The ±pi rule takes symmetric limits with pi - 1e-6 <= |limit| <= pi + 1e-4 only; nearby
+    limits stay limits (exactly as written)."""
+    robot = planner.Robot.from_urdf(
+        _spong_with_joint1("revolute", f'<limit {limits} effort="0" velocity="0"/>')
+    )
+    lower, upper = robot.position_limits
+    assert (lower[0], upper[0]) == expected
+    assert len(robot.limit_notes) == (1 if expected == (-np.inf, np.inf) else 0)
+
+
+def test_bad_urdf_limits_are_named():
+    """A limit that is not a number, or lower above upper: a RobotError naming the joint and value."""
+    with pytest.raises(RobotError, match="joint 'joint1': <limit lower=\"-x\"> is not a number"):
+        planner.Robot.from_urdf(
+            _spong_with_joint1("revolute", '<limit lower="-x" upper="1" effort="0" velocity="0"/>')
+        )
+    with pytest.raises(
+        RobotError, match='joint \'joint1\': <limit lower="2" upper="1">: expected lower <= upper'
+    ):
+        planner.Robot.from_urdf(
+            _spong_with_joint1("revolute", '<limit lower="2" upper="1" effort="0" velocity="0"/>')
+        )
+
+
+def test_limits_are_overridable_per_joint_including_no_limit():
+    """Joint options replace the URDF's limits; 'none' (or inf) is no limit; an override of
+    joint2's position limits drops its note. Bad values are refused naming the joint."""
+    robot = planner.Robot.from_urdf(EXPORTED)
+    free = robot.with_options(
+        position_limits={"joint3": "none", "joint2": (-1.0, 2.0)}, velocity_limit={"joint3": np.inf}
+    )
+    lower, upper = free.position_limits
+    assert lower.tolist() == [-np.inf, -1.0, -np.inf] and upper.tolist() == [np.inf, 2.0, np.inf]
+    assert free.velocity_limit[2] == np.inf and free.limit_notes == []
+    assert robot.with_options(effort_limit={"joint3": "None"}).effort_limit.tolist() == [12.0, np.inf]
+    for options, message in (
+        (
+            {"position_limits": {"joint3": (1.0, -1.0)}},
+            "position_limits of joint 'joint3': expected lower < upper",
+        ),
+        (
+            {"position_limits": {"joint3": "wide"}},
+            "position_limits of joint 'joint3': expected \\(lower, upper\\)",
+        ),
+        ({"velocity_limit": {"joint3": 0.0}}, "velocity_limit of joint 'joint3' must be > 0"),
+        ({"damping": {"joint3": "none"}}, "damping of joint 'joint3': expected a number \\[N m s/rad\\]"),
+    ):
+        with pytest.raises(RobotError, match=message):
+            robot.with_options(**options)
+
+
+def test_transmissions_give_the_default_actuation():
+    """The joints named by <transmission> elements are the actuated ones; without any, all are."""
+    assert planner.Robot.from_urdf(EXPORTED).actuated == ["joint2", "joint3"]
+    text = EXPORTED.read_text()
+    bare = text[: text.index("  <transmission")] + "</robot>\n"
+    assert planner.Robot.from_urdf(bare).actuated == ["joint1", "joint2", "joint3"]
+
+
+def test_builtin_robots_and_serial_chains_have_no_position_limit():
+    """The built-in URDFs and serial_chain's default output are continuous joints: no position or
+    velocity limit reaches the robot (and so none the OCP), nq = nv, no note."""
+    for name in BUILTIN:
+        robot = robots.load(name)
+        lower, upper = robot.position_limits
+        assert robot.nq == robot.nv and np.all(lower == -np.inf) and np.all(upper == np.inf), name
+        assert np.all(robot.velocity_limit == np.inf) and robot.limit_notes == [], name
+    text = robots.serial_chain(2, 1.0, 1.0, 0.5, 0.1)
+    assert text.count('type="continuous"') == 2 and "lower=" not in text

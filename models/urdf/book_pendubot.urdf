@@ -3,12 +3,12 @@
   <!-- Source: book Table 3.1 (Pendubot row). the book's Pendubot as printed, vertical, joint 2 passive; the row is internally inconsistent (gives E0 = 4.12 J, not the printed 13.35 J), see models/README.md -->
   <!-- Vertical plane: joint axes +y, links along +z at q = 0 (straight up), gravity -z. Passive joints: joint2. -->
   <link name="base"/>
-  <joint name="joint1" type="revolute">
+  <joint name="joint1" type="continuous">
     <parent link="base"/>
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link1">
     <inertial>
@@ -17,12 +17,12 @@
       <inertia ixx="0.0423" ixy="0" ixz="0" iyy="0.0423" iyz="0" izz="0.0423"/>
     </inertial>
   </link>
-  <joint name="joint2" type="revolute">
+  <joint name="joint2" type="continuous">
     <parent link="link1"/>
     <child link="link2"/>
     <origin xyz="0 0 0.2" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link2">
     <inertial>

@@ -3,12 +3,12 @@
   <!-- Source: book (4.61), section 4.2. planar Acrobot in a horizontal plane, joint 1 passive -->
   <!-- Horizontal plane: joint axes +z, links along +y at q = 0. Passive joints: joint1. -->
   <link name="base"/>
-  <joint name="joint1" type="revolute">
+  <joint name="joint1" type="continuous">
     <parent link="base"/>
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link1">
     <inertial>
@@ -17,12 +17,12 @@
       <inertia ixx="0.083" ixy="0" ixz="0" iyy="0.083" iyz="0" izz="0.083"/>
     </inertial>
   </link>
-  <joint name="joint2" type="revolute">
+  <joint name="joint2" type="continuous">
     <parent link="link1"/>
     <child link="link2"/>
     <origin xyz="0 1 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link2">
     <inertial>

@@ -3,12 +3,12 @@
   <!-- Source: seed 002, Table 1 (link 1 and 2 masses: planner's choice). 3R arm in a horizontal plane, joints 1 and 2 active, joint 3 passive; link 3 a uniform 1 kg, 1 m rod (center of percussion 2/3 m from joint 3); links 1 and 2 (1.5 m, masses not given by the seed) chosen as uniform 2 kg rods -->
   <!-- Horizontal plane: joint axes +z, links along +y at q = 0. Passive joints: joint3. -->
   <link name="base"/>
-  <joint name="joint1" type="revolute">
+  <joint name="joint1" type="continuous">
     <parent link="base"/>
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link1">
     <inertial>
@@ -17,12 +17,12 @@
       <inertia ixx="0.375" ixy="0" ixz="0" iyy="0.375" iyz="0" izz="0.375"/>
     </inertial>
   </link>
-  <joint name="joint2" type="revolute">
+  <joint name="joint2" type="continuous">
     <parent link="link1"/>
     <child link="link2"/>
     <origin xyz="0 1.5 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link2">
     <inertial>
@@ -31,12 +31,12 @@
       <inertia ixx="0.375" ixy="0" ixz="0" iyy="0.375" iyz="0" izz="0.375"/>
     </inertial>
   </link>
-  <joint name="joint3" type="revolute">
+  <joint name="joint3" type="continuous">
     <parent link="link2"/>
     <child link="link3"/>
     <origin xyz="0 1.5 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1000" upper="1000" effort="0" velocity="0"/>
+    <limit effort="0" velocity="0"/>
   </joint>
   <link name="link3">
     <inertial>

@@ -26,12 +26,23 @@ convergence. Every solve is warm-started with the previous solution shifted by t
 samples (primal and dual; the real-time iteration keeps only the constraint multipliers). The
 first solve of a run (in ``reset``, untimed) starts from IPOPT for the real-time iteration, whose
 full Gauss-Newton steps may diverge from a poor guess, then runs RTI steps until they stall (at
-most ``warmup_iterations``; the plan is used either way).
+most ``warmup_iterations``, or until a step is invalid or its QP fails); the last step's plan is
+used whether or not the steps stalled, unless it is invalid or its QP failed.
 With ``codegen=True`` the real-time iteration is generated as C as a whole (sqpmethod with
 qrqp), or the NLP's functions are (the other solvers); the library is compiled once with the
-system compiler, cached by a hash and loaded with ``casadi.external``. The generated real-time
-iteration does not report its QP's status: its steps are accepted when finite, consistent with
-the measured state and within the torque bounds.
+system compiler, cached by a hash and loaded with ``casadi.external``.
+
+QP failures of the real-time iteration: sqpmethod reports no QP status. Its ``stats()`` after one
+step say ``iter_count`` 1 and ``Maximum_Iterations_Exceeded`` whatever the QP did (with
+``error_on_fail`` off, which the RTI needs to return a step at all), and the generated C discards
+the QP solver's return code (only its ``iter_count`` is kept, internally). So every RTI step,
+interpreted or generated, is checked against the QP it came from
+(:func:`planner.ocp.receding.qp_step_check`, compiled with the solver when generated): the
+relative KKT residual of the step (stationarity with the Gauss-Newton Hessian, the bounds and the
+linearized constraints, the multipliers' signs) must be <= ``qp_tolerance``, else the step is a
+QP failure: not applied, not used as the next warm start, and counted (``qp_failed`` and
+``qp_residual`` in the log, :meth:`NMPC.counts`). The converging solvers' success is their own
+``stats()["success"]``.
 
 The Gauss-Newton Hessian ignores the constraint curvature, which matters when the multipliers are
 large: far from the goal with the LQR terminal weight (e.g. 0.3 rad off the Acrobot's upright with
@@ -41,7 +52,8 @@ solver then does better.
 Failure policy: a solve that fails, raises, or takes longer than ``time_budget`` [s] is not
 applied. The controller applies the last accepted plan, shifted, while it lasts, then the fallback
 controller (feedforward plus TVLQR along the reference, or LQR at the goal), and logs it. The log
-has one row per solve: solve time, iterations, status, whether and which fallback was applied.
+has one row per solve: solve time, iterations, status, the RTI's QP residual and whether it
+failed, whether and which fallback was applied; :meth:`NMPC.counts` sums them.
 """
 
 from __future__ import annotations
@@ -60,7 +72,7 @@ from ..codegen import compile_function, compile_nlp_functions, compiler
 from ..errors import InputError, SolveError
 from ..ocp.integrators import rk4_function
 from ..ocp.options import QP_SOLVERS, ipopt_warm_start, nlp_options, qp_options
-from ..ocp.receding import ShootingLayout, check_discretization, shooting_nlp
+from ..ocp.receding import ShootingLayout, check_discretization, qp_step_check, shooting_nlp
 from ..options import NMPC_SOLVERS as SOLVERS
 from ..options import NMPCOptions
 from ..robot import Robot
@@ -85,6 +97,12 @@ def _check_options(o: NMPCOptions) -> None:
         raise InputError(f"NMPC time_budget: expected a finite time > 0 [s] or None, got {budget}")
     if o.solver == "sqpmethod" and o.qpsol not in QP_SOLVERS:
         raise InputError(f"NMPC qpsol: unknown QP solver {o.qpsol!r}; expected one of {QP_SOLVERS}")
+    cap = o.qp_max_iterations
+    if cap is not None and (isinstance(cap, bool) or not float(cap).is_integer() or cap < 1):
+        raise InputError(f"NMPC qp_max_iterations: expected a whole number >= 1 or None, got {cap}")
+    tol = o.qp_tolerance
+    if isinstance(tol, bool) or not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"NMPC qp_tolerance: expected a finite relative residual > 0, got {tol}")
 
 
 def torque_bound(robot: Robot, u_max) -> np.ndarray:
@@ -121,7 +139,7 @@ def _solver_options(o: NMPCOptions, layout: ShootingLayout, gauss_newton: ca.Fun
         1 if rti else o.max_iterations,
         o.tolerance,
         qpsol=o.qpsol,
-        qpsol_options=qp_options(o.qpsol, layout),
+        qpsol_options=qp_options(o.qpsol, layout, o.qp_max_iterations),
         **extra,
     )
 
@@ -139,6 +157,10 @@ class _Solution:
     valid: bool
     """Finite, with x_0 at the measured state and u within its bounds."""
     solve_time: float
+    qp_residual: float = math.nan
+    """The RTI step's relative KKT residual in its QP (nan: not an RTI step)."""
+    qp_failed: bool = False
+    """An RTI step whose residual exceeds ``qp_tolerance`` (or is not finite)."""
 
 
 class NMPC(Controller):
@@ -189,6 +211,8 @@ class NMPC(Controller):
         self.F = rk4_function(robot.dynamics, self.dt, int(options.substeps))
         self.lbw, self.ubw = self._bounds(options.u_max, options.joint_limits)
         self.lbg = self.ubg = np.zeros(layout.ng)
+        self.qp_tolerance = float(options.qp_tolerance)
+        self._qp_check: ca.Function | None = None
         self.solver, self.generated = self._build(options.codegen)
         self.fallback = self._fallback(fallback)
         self._guess: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -252,6 +276,9 @@ class NMPC(Controller):
     def _build(self, codegen: bool) -> tuple[ca.Function, bool]:
         nlp, gauss_newton = shooting_nlp(self.layout, self.F, self.Q, self.R, self.P, self.dt)
         options = _solver_options(self.options, self.layout, gauss_newton)
+        if self.rti:
+            check = qp_step_check(nlp, gauss_newton if self.hessian == "gauss-newton" else None)
+            self._qp_check = check.expand()
         if codegen and compiler() is not None:
             # MX graphs (the stage function called in a loop) keep the C source small: seconds to compile
             solver = ca.nlpsol("nmpc", self.solver_name, nlp, {**options, "expand": False})
@@ -259,7 +286,9 @@ class NMPC(Controller):
                 with warnings.catch_warnings():
                     warnings.simplefilter("error", RuntimeWarning)
                     try:
-                        return compile_function(solver, CODEGEN_FLAGS), True
+                        generated = compile_function(solver, CODEGEN_FLAGS)
+                        self._qp_check = compile_function(check, CODEGEN_FLAGS)
+                        return generated, True
                     except RuntimeWarning as exc:
                         warnings.warn(f"NMPC: {exc}", RuntimeWarning, stacklevel=3)
             else:
@@ -313,7 +342,7 @@ class NMPC(Controller):
             return
         started = time.perf_counter()
         x0 = np.asarray(x0, dtype=float)
-        sol, rounds = None, 0
+        sol, rounds, qp_failures = None, 0, 0
         if self.rti:
             sol = self._solve(t0, x0, self._converging_solver())
             rounds = 1
@@ -321,13 +350,23 @@ class NMPC(Controller):
             previous = None if self._guess is None else self._guess[1]
             sol = self._solve(t0, x0)
             rounds += 1
-            if not sol.valid or (previous is not None and np.max(np.abs(sol.w - previous)) < 1e-8):
+            qp_failures += int(sol.qp_failed)
+            if (
+                not sol.valid
+                or sol.qp_failed
+                or (previous is not None and np.max(np.abs(sol.w - previous)) < 1e-8)
+            ):
                 break
         if sol is None:  # unreachable: the loop above runs at least once
             raise SolveError("NMPC warm-up: no solve ran")
-        if sol.valid and (sol.success or self.rti):
+        if sol.valid and not sol.qp_failed and (sol.success or self.rti):  # a failed QP: the fallback
             self._plan = (t0, self.layout.split(sol.w)[1])
-        self.warmup = {"iterations": rounds, "time": time.perf_counter() - started, "status": sol.status}
+        self.warmup = {
+            "iterations": rounds,
+            "time": time.perf_counter() - started,
+            "status": sol.status,
+            "qp_failures": qp_failures,
+        }
 
     def _converging_solver(self) -> ca.Function:
         """IPOPT on the same NLP (interpreted, built on first use): the warm-up of the RTI."""
@@ -361,6 +400,8 @@ class NMPC(Controller):
             iterations=sol.iterations,
             status=sol.status,
             success=bool(sol.success and sol.valid),
+            qp_residual=sol.qp_residual,
+            qp_failed=bool(sol.qp_failed),
             late=bool(late),
             fallback=kind != "nmpc",
             fallback_kind="" if kind == "nmpc" else kind,
@@ -427,15 +468,17 @@ class NMPC(Controller):
         elapsed = time.perf_counter() - started
         w = np.asarray(out[0]).ravel()
         lam_x, lam_g = np.asarray(out[3]).ravel(), np.asarray(out[4]).ravel()
-        if own and self.generated and self.rti and self.qpsol == "qrqp":
-            status, iterations, success = "rti_step", 1, True  # the generated solver has no stats
+        qp_residual, qp_failed = math.nan, False
+        if own and self.rti:
+            # sqpmethod reports no QP status (see the module docstring): check the step itself
+            qp_residual = self._qp_residual(w0, p, w, lam_x, lam_g)
+            qp_failed = not qp_residual <= self.qp_tolerance
+            status, iterations, success = ("qp_failed" if qp_failed else "rti_step"), 1, not qp_failed
         else:
             stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
             iterations = int(stats.get("iter_count", -1))
-            success = bool(stats.get("success", False)) or (
-                own and self.rti and status == "Maximum_Iterations_Exceeded"
-            )
+            success = bool(stats.get("success", False))
         u, ulo, uhi = w[self._u_index], self.lbw[self._u_index], self.ubw[self._u_index]
         valid = bool(
             np.all(np.isfinite(w))
@@ -446,9 +489,45 @@ class NMPC(Controller):
         )
         if not valid and status in ("rti_step", "Maximum_Iterations_Exceeded", "Solve_Succeeded"):
             status = "invalid_solution"
-        if valid:
+        if valid and not qp_failed:
             self._guess = (t, w, lam_x, lam_g)
-        return _Solution(w, lam_x, lam_g, float(out[1]), status, iterations, success, valid, elapsed)
+        return _Solution(
+            w,
+            lam_x,
+            lam_g,
+            float(out[1]),
+            status,
+            iterations,
+            success,
+            valid,
+            elapsed,
+            qp_residual,
+            qp_failed,
+        )
+
+    def _qp_residual(self, w0: np.ndarray, p: np.ndarray, w: np.ndarray, lam_x, lam_g) -> float:
+        """The largest relative KKT residual of the step w - w0 in the QP at w0 [-] (nan if not
+        finite)."""
+        if self._qp_check is None:  # unreachable: built with every real-time iteration
+            raise SolveError("NMPC: no QP check was built")
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x)) and np.all(np.isfinite(lam_g))):
+            return math.nan
+        out = self._qp_check.call([w0, p, w - w0, lam_x, lam_g, self.lbw, self.ubw, self.lbg, self.ubg])
+        return float(max(float(v) for v in out))
+
+    def counts(self) -> dict[str, int]:
+        """Sums over the log (the loop's solves, not the warm-up's, see ``warmup``): ``solves``,
+        ``failures`` (not successful or not valid), ``qp_failures`` (RTI steps whose QP check
+        failed), ``late`` (over the time budget), ``fallbacks`` (solves whose plan was not
+        applied: the last plan or the fallback controller ran instead)."""
+        rows = self.log.rows()
+        return {
+            "solves": len(rows),
+            "failures": sum(not r["success"] for r in rows),
+            "qp_failures": sum(bool(r["qp_failed"]) for r in rows),
+            "late": sum(bool(r["late"]) for r in rows),
+            "fallbacks": sum(bool(r["fallback"]) for r in rows),
+        }
 
     # -------------------------------------------------------------- results
     def plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

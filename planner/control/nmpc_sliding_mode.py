@@ -13,6 +13,13 @@ the sliding-mode tracker follows at the control rate; the passive joints follow 
 dynamics. Replanning from the measured passive angle is what corrects for the model errors: the
 passive joint of a planar arm moves by the conserved momentum, so its final angle depends on the
 real inertias.
+
+Failure policy: a plan is used only when IPOPT reports success (``stats()["success"]``: solved,
+or solved to its acceptable level) and it is finite. Any other plan (the iteration cap reached,
+infeasible, an evaluation error) is a failure: the tracker keeps the previous plan (or holds the
+measured angles before the first one), and the log row says so (``success`` False, ``fallback``
+True, ``fallback_kind`` "previous plan" or "hold", the status); :meth:`NMPCSlidingMode.counts`
+sums them.
 """
 
 from __future__ import annotations
@@ -170,9 +177,8 @@ class NMPCSlidingMode(Controller):
             sol, status, iterations, success = None, f"error: {exc}"[:200], 0, False
         elapsed = time.perf_counter() - started
         w = None if sol is None else np.asarray(sol["x"]).ravel()
-        usable = (
-            w is not None and np.all(np.isfinite(w)) and (success or status == "Maximum_Iterations_Exceeded")
-        )
+        # an iteration-limited (or otherwise unsuccessful) plan is a failure: the fallback runs
+        usable = bool(success and w is not None and np.all(np.isfinite(w)))
         if usable:
             self._guess = (t, w, np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel())
             self.tracker.trajectory = self._planned_reference(t, x, w)
@@ -189,6 +195,18 @@ class NMPCSlidingMode(Controller):
             fallback_kind="" if usable else ("previous plan" if self._guess is not None else "hold"),
             end_error=float(np.linalg.norm(end - self.target)),
         )
+
+    def counts(self) -> dict[str, int]:
+        """Sums over the log: ``plans`` (solves), ``failures`` (plans not used: not successful
+        or not finite), ``iteration_limited`` (of those, IPOPT's iteration cap reached),
+        ``fallbacks`` (re-plans after which the tracker followed the previous plan or held)."""
+        rows = self.log.rows()
+        return {
+            "plans": len(rows),
+            "failures": sum(not r["success"] for r in rows),
+            "iteration_limited": sum(r["status"] == "Maximum_Iterations_Exceeded" for r in rows),
+            "fallbacks": sum(bool(r["fallback"]) for r in rows),
+        }
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)

@@ -7,7 +7,7 @@ A new guess type is a new module plus one line in :data:`PROVIDERS`.
 from __future__ import annotations
 
 from ..problem import Problem
-from . import csv, linear, multistart, passive_path, rewinding, simulation
+from . import csv, linear, multistart, passive_path, random_paths, rewinding, simulation
 from .base import GuessRequest, Provided, Provider
 from .linear import linear_guess
 
@@ -18,17 +18,19 @@ PROVIDERS: dict[str, Provider] = {
     "passive_path": Provider(passive_path.provide),
     "rewinding": Provider(rewinding.provide),
     "multistart": Provider(multistart.provide, after_candidates=True),
+    "random": Provider(random_paths.provide),
 }
 
 
 def guess_types(problem: Problem) -> list[str]:
     """The guess types of a problem: ``initial_guess.type``, or for ``auto`` the task kind's
-    default (a swing-up: rewinding, and the multistart search when time is optimized)."""
+    default: the global search of random paths when time is optimized (any task kind), the
+    rewinding guess for a swing-up of fixed time, else the straight line."""
     kind = problem.initial_guess.type
     if kind == "auto":
-        if problem.task.kind == "swing_up":
-            return ["rewinding", "multistart"] if problem.objective.time > 0 else ["rewinding"]
-        return ["linear"]
+        if problem.objective.time > 0:
+            return ["random"]
+        return ["rewinding"] if problem.task.kind == "swing_up" else ["linear"]
     return list(kind) if isinstance(kind, list) else [kind]
 
 

@@ -41,6 +41,9 @@ class Provided:
     screen: bool = False
     """Many raw guesses: solve them on the coarse transcription first (``initial_guess.screening``)
     and keep the best distinct ones."""
+    screening: dict[str, Any] = field(default_factory=dict)
+    """Overrides of ``initial_guess.screening`` for these guesses (``intervals``, ``agree``,
+    ``min_starts``)."""
 
 
 def perturbed(guess: Guess, relative: float, rng: np.random.Generator) -> Guess:

@@ -19,17 +19,27 @@ if TYPE_CHECKING:
 NLP_SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 
 
-def qp_options(qpsol: str, layout: ShootingLayout | None = None) -> dict[str, Any]:
-    """Options of sqpmethod's QP solver: quiet, no error on failure (the caller reads the
-    status); OSQP warm-started and tight; HPIPM told the stage structure of ``layout``."""
+def qp_options(
+    qpsol: str, layout: ShootingLayout | None = None, max_iterations: int | None = None
+) -> dict[str, Any]:
+    """Options of sqpmethod's QP solver: quiet, no error on failure (sqpmethod reports no QP
+    status either way; :class:`~planner.control.NMPC` checks the step itself); OSQP
+    warm-started and tight; HPIPM told the stage structure of ``layout``. ``max_iterations``
+    [-] replaces the QP solver's iteration cap (None: qrqp's own 1000, OSQP 4000, HPIPM 50)."""
+    if max_iterations is not None and (isinstance(max_iterations, bool) or int(max_iterations) < 1):
+        raise ValueError(f"QP max_iterations: expected a whole number >= 1, got {max_iterations}")
     if qpsol == "qrqp":
-        return {"print_iter": False, "print_header": False, "error_on_fail": False}
+        options: dict[str, Any] = {"print_iter": False, "print_header": False, "error_on_fail": False}
+        if max_iterations is not None:
+            options["max_iter"] = int(max_iterations)
+        return options
     if qpsol == "osqp":
+        cap = 4000 if max_iterations is None else int(max_iterations)
         return {
             "error_on_fail": False,
             "warm_start_primal": True,
             "warm_start_dual": True,
-            "osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 4000, "polish": True},
+            "osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": cap, "polish": True},
         }
     if qpsol == "hpipm":
         if layout is None:
@@ -41,7 +51,7 @@ def qp_options(qpsol: str, layout: ShootingLayout | None = None) -> dict[str, An
             "nu": [nu] * N + [0],
             "ng": [nx] + [0] * N,
             "error_on_fail": False,
-            "hpipm": {"mode": "robust", "iter_max": 50},
+            "hpipm": {"mode": "robust", "iter_max": 50 if max_iterations is None else int(max_iterations)},
         }
     raise ValueError(f"unknown QP solver {qpsol!r}; expected one of {QP_SOLVERS}")
 

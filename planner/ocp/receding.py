@@ -6,7 +6,8 @@ constraints as g = (gap_0, x_0 - x(t), gap_1, ..., gap_{N-1}) with gap_k = x_{k+
 the block layout that fatrop and HPIPM detect. :class:`ShootingLayout` says where everything sits
 and shifts a solution by the elapsed samples (the warm start of the next solve);
 :func:`shooting_constraints` is the skeleton every such NLP shares; :func:`shooting_nlp` adds the
-tracking cost of :class:`~planner.control.NMPC`.
+tracking cost of :class:`~planner.control.NMPC`; :func:`qp_step_check` checks a real-time
+iteration's step against the QP it came from (sqpmethod reports no QP status).
 """
 
 from __future__ import annotations
@@ -138,6 +139,51 @@ def shooting_nlp(
     return {"x": w, "p": p, "f": f, "g": g}, hessian
 
 
+def qp_step_check(nlp: dict[str, ca.MX], hessian: ca.Function | None) -> ca.Function:
+    """The KKT residuals of one full SQP step, checked against the QP that sqpmethod solves at
+    the start point w0: min 1/2 dw' B dw + grad f(w0)' dw s.t. lbg <= g(w0) + J(w0) dw <= ubg,
+    lbw <= w0 + dw <= ubw, whose multipliers are the step's lam_x, lam_g (a full step without
+    line search, as in the real-time iteration).
+
+    ``check(w0, p, dw, lam_x, lam_g, lbw, ubw, lbg, ubg) -> (stationarity, primal,
+    complementarity)``, each an infinity norm relative to the QP's data [-]:
+    |B dw + grad f + J' lam_g + lam_x| / (1 + the largest of its terms); the bound and
+    linearized-constraint violations / (1 + |g(w0)|, |J dw|); and |lam| times the distance to
+    the bound its sign names (capped at 1), / the stationarity's scale. B is ``hessian`` (the
+    Gauss-Newton Hessian, a constant); without it (the exact Hessian, which sqpmethod may
+    regularize) stationarity is not checked and reported as 0.
+    """
+    w, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+    nw, ng = w.numel(), g.numel()
+    dw, lam_x, lam_g = ca.MX.sym("dw", nw), ca.MX.sym("lam_x", nw), ca.MX.sym("lam_g", ng)
+    lbw, ubw = ca.MX.sym("lbw", nw), ca.MX.sym("ubw", nw)
+    lbg, ubg = ca.MX.sym("lbg", ng), ca.MX.sym("ubg", ng)
+    J = ca.jacobian(g, w)
+    gf = ca.gradient(f, w)
+    Jt_lam = ca.mtimes(J.T, lam_g)
+    parts = [gf, Jt_lam, lam_x]
+    if hessian is not None:
+        Bdw = ca.mtimes(hessian(w, p, 1.0, ca.DM.zeros(ng)), dw)
+        parts.append(Bdw)
+    scale_d = 1.0 + ca.mmax(ca.vertcat(*[ca.norm_inf(v) for v in parts]))
+    stationarity = ca.norm_inf(sum(parts[1:], parts[0])) / scale_d if hessian is not None else ca.MX(0)
+    lin, w1, Jdw = g + ca.mtimes(J, dw), w + dw, ca.mtimes(J, dw)
+    violation = ca.vertcat(
+        ca.fmax(lbg - lin, 0), ca.fmax(lin - ubg, 0), ca.fmax(lbw - w1, 0), ca.fmax(w1 - ubw, 0)
+    )
+    primal = ca.norm_inf(violation) / (1.0 + ca.fmax(ca.norm_inf(g), ca.norm_inf(Jdw)))
+    lam, z, lo, hi = ca.vertcat(lam_x, lam_g), ca.vertcat(w1, lin), ca.vertcat(lbw, lbg), ca.vertcat(ubw, ubg)
+    gap = ca.fmax(lam, 0) * ca.fmin(ca.fabs(hi - z), 1.0) + ca.fmax(-lam, 0) * ca.fmin(ca.fabs(z - lo), 1.0)
+    complementarity = ca.norm_inf(gap) / scale_d
+    return ca.Function(
+        "qp_step_check",
+        [w, p, dw, lam_x, lam_g, lbw, ubw, lbg, ubg],
+        [stationarity, primal, complementarity],
+        ["w0", "p", "dw", "lam_x", "lam_g", "lbw", "ubw", "lbg", "ubg"],
+        ["stationarity", "primal", "complementarity"],
+    )
+
+
 def _tracking_hessian(layout: ShootingLayout, Q, R, P, dt: float) -> np.ndarray:
     """blockdiag(Q dt, R dt, ..., Q dt, R dt, P): half the cost's Hessian (Q, R, P symmetric)."""
     nx, nu, N = layout.nx, layout.nu, layout.N
@@ -154,6 +200,7 @@ def _tracking_hessian(layout: ShootingLayout, Q, R, P, dt: float) -> np.ndarray:
 __all__ = [
     "ShootingLayout",
     "check_discretization",
+    "qp_step_check",
     "shift_rows",
     "shooting_constraints",
     "shooting_nlp",

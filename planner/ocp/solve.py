@@ -6,14 +6,17 @@ import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from .guess import Guess, from_piecewise
 from .nlp import NLPResult, Solver, SolverSettings
 from .problem import OCP
 from .transcription import Discretization, Transcription
+
+if TYPE_CHECKING:  # SciPy's interpolate module loads lazily (light commands start fast)
+    from scipy.interpolate import PPoly
 
 
 @dataclass
@@ -221,6 +224,21 @@ class OCPSolver:
         return lbw, ubw
 
     # ------------------------------------------------------------------ mesh refinement
+    def interval_bound_violations(self, solution: OCPSolution, samples: int = 20) -> np.ndarray:
+        """Largest violation of the state's path bounds in each interval, on ``samples`` evenly
+        spaced points from its start (the transcription bounds the state at its nodes only; the
+        polynomial between them can overshoot)."""
+        lower, upper = self.ocp.x_lower, self.ocp.x_upper
+        bounded = np.isfinite(lower) | np.isfinite(upper)
+        if not bounded.any():
+            return np.zeros(solution.disc.N)
+        breaks = solution.breaks
+        s = np.arange(samples) / samples
+        t = (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
+        x = solution.state_pp()(t)[:, bounded]
+        over = np.maximum(x - upper[bounded], lower[bounded] - x)
+        return np.maximum(over.max(axis=1), 0.0).reshape(-1, samples).max(axis=1)
+
     def interval_residuals(self, solution: OCPSolution, samples: int = 20) -> np.ndarray:
         """Largest |residual| in each interval, on ``samples`` evenly spaced points from its start."""
         ocp = self.ocp
@@ -246,23 +264,33 @@ class OCPSolver:
         max_intervals: int = 6000,
         samples: int = 20,
         order: int | None = None,
+        bound_tolerance: float | None = None,
     ) -> OCPSolution:
-        """Split the intervals whose residual exceeds ``tolerance`` and re-solve warm-started,
-        until the tolerance holds (or the limits are reached). Each interval with error e is
+        """Split the intervals whose residual exceeds ``tolerance`` (or whose state overshoots its
+        path bounds between nodes by more than ``bound_tolerance``) and re-solve warm-started,
+        until the tolerances hold (or the limits are reached). Each interval with error e is
         split into ceil((e / tolerance)^(1/order)) pieces (at most 8 per round)."""
         order = order or getattr(self.transcription, "degree", 3)
         steps = list(solution.steps)
-        errors = self.interval_residuals(solution, samples)
-        steps[-1].max_residual = float(errors.max(initial=0.0))
+
+        def scaled_errors(solution: OCPSolution) -> np.ndarray:
+            """Per interval, the residual in units of ``tolerance``, or a bound overshoot in units
+            of ``bound_tolerance`` where larger (> 1: split); the step records the residual."""
+            residuals = self.interval_residuals(solution, samples)
+            solution.steps[-1].max_residual = float(residuals.max(initial=0.0))
+            ratio = residuals / tolerance
+            if bound_tolerance is not None:
+                ratio = np.maximum(ratio, self.interval_bound_violations(solution, samples) / bound_tolerance)
+            return ratio
+
+        errors = scaled_errors(solution)
         for _round in range(max_rounds):
-            if errors.max(initial=0.0) <= tolerance:
+            if errors.max(initial=0.0) <= 1.0:
                 break
             h = np.diff(solution.breaks)
             pieces = np.ones(len(h), dtype=int)
-            over = errors > tolerance
-            pieces[over] = np.clip(np.ceil((errors[over] / tolerance) ** (1.0 / order) * 1.2), 2, 8).astype(
-                int
-            )
+            over = errors > 1.0
+            pieces[over] = np.clip(np.ceil(errors[over] ** (1.0 / order) * 1.2), 2, 8).astype(int)
             if pieces.sum() > max_intervals:
                 budget = max_intervals - len(h)
                 if budget <= 0:
@@ -270,12 +298,9 @@ class OCPSolver:
                 ranked = np.argsort(-errors)
                 pieces[:] = 1
                 for k in ranked:
-                    if errors[k] <= tolerance or budget <= 0:
+                    if errors[k] <= 1.0 or budget <= 0:
                         break
-                    extra = min(
-                        int(np.clip(np.ceil((errors[k] / tolerance) ** (1.0 / order) * 1.2), 2, 8)) - 1,
-                        budget,
-                    )
+                    extra = min(int(np.clip(np.ceil(errors[k] ** (1.0 / order) * 1.2), 2, 8)) - 1, budget)
                     pieces[k] += extra
                     budget -= extra
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
@@ -291,8 +316,7 @@ class OCPSolver:
                 solution = OCPSolution(refined.disc, refined.values, refined.result, steps)
                 break
             solution = refined
-            errors = self.interval_residuals(solution, samples)
-            refined.steps[-1].max_residual = float(errors.max(initial=0.0))
+            errors = scaled_errors(solution)
             steps += refined.steps
             solution.steps = steps
         solution.steps = steps

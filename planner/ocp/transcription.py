@@ -20,14 +20,18 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import PPoly
 
 from ..splines import hermite_pp
 from .integrators import rk4
 from .problem import OCP
+
+if TYPE_CHECKING:  # SciPy's interpolate module loads lazily (light commands start fast)
+    from scipy.interpolate import PPoly
+
 
 Guess = Callable[[np.ndarray], np.ndarray]  # times -> rows of values
 
@@ -58,6 +62,8 @@ def _pp_from_nodes(breaks: np.ndarray, nodes: np.ndarray, values: np.ndarray) ->
     coeff_sigma = np.einsum("ir,krm->kim", Vinv, values)  # (K, n, m): coefficient of sigma^i
     scale = h[:, None, None] ** -np.arange(n)[None, :, None]
     c = (coeff_sigma * scale).transpose(1, 0, 2)[::-1]  # (n, K, m), highest power first
+    from scipy.interpolate import PPoly
+
     return PPoly(c, breaks)
 
 
@@ -395,6 +401,8 @@ class HermiteSimpson(Transcription):
             f1 = np.asarray(ocp.dynamics(X[:, k + 1], U[:, k])).ravel()
             piece = hermite_pp(breaks[k : k + 2], np.vstack([X[:, k], X[:, k + 1]]), np.vstack([f0, f1]))
             c[:, k, :] = piece.c[:, 0, :]
+        from scipy.interpolate import PPoly
+
         return PPoly(c, breaks)
 
 

@@ -13,21 +13,26 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 
 import numpy as np
 
+from ..checking import check
+from ..errors import PlannerError
 from ..guesses import PROVIDERS, GuessRequest, guess_types, linear_guess
 from ..guesses.base import perturbed
 from ..ocp.guess import Guess
 from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
 from ..problem import Problem
 from ..robot import Robot
-from ..tasks import TaskOCP, build_ocp, load_robot
+from ..tasks import build_ocp, load_robot
+from .budget import Budget
 from .candidates import Candidate, better
 from .continuation import continuation_schedule
+from .parallel import default_workers
 from .result import PlanResult
 from .screening import screen
-from .steps import Planned, ocp_solver, refine_verify, transcription_of
+from .steps import Planned, ocp_solver, refine_verify, solver_settings, transcription_of
 
 Log = Callable[[str], None]
 
@@ -65,12 +70,23 @@ class _Candidates:
 
 
 def plan(
-    problem: Problem, *, robot: Robot | None = None, progress: bool = False, log: Log | None = None
+    problem: Problem,
+    *,
+    robot: Robot | None = None,
+    progress: bool = False,
+    log: Log | None = None,
+    time_budget: float | None = None,
+    executor: Executor | None = None,
 ) -> PlanResult:
     """Solve a problem: see the module docstring. ``robot``: the problem's robot, when the caller
-    has loaded it already (:func:`planner.tasks.load_robot`); ``log(str)`` receives progress."""
+    has loaded it already (:func:`planner.tasks.load_robot`); ``log(str)`` receives progress.
+    ``time_budget`` [s]: the best result within it (default: ``solver.time_budget``, else
+    ``PLANNER_TIME_BUDGET``; see :mod:`.budget`). ``executor``: a
+    :class:`concurrent.futures.Executor` (a process pool, a Dask client's executor) that solves
+    the screened starts; default: a local pool for the random-path search."""
     started = time.perf_counter()
     say = log or (lambda _msg: None)
+    budget = Budget.of(problem, time_budget)
     robot = robot or load_robot(problem)
     task = build_ocp(problem, robot)
     transcription_of(problem.transcription)  # a bad transcription fails before any guess is made
@@ -85,23 +101,52 @@ def plan(
             task = task.with_torque_bound(provided.torque_bound)
         provided.guesses = [perturb(g) for g in provided.guesses]
         if provided.screen:
-            screened, records["screening"] = screen(problem, task, provided.guesses, schedule, say)
+            overrides = dict(provided.screening)
+            workers = overrides.pop("workers", 1)
+            workers = default_workers() if workers == "auto" else int(workers)
+            screened, records["screening"] = screen(
+                problem,
+                task,
+                provided.guesses,
+                schedule,
+                say,
+                overrides,
+                executor=executor,
+                workers=workers,
+                budget=budget,
+            )
             guesses += screened
         else:
             guesses += provided.guesses
         records.update(provided.record)
-    candidates = _Candidates(problem, ocp_solver(problem, task, progress=progress), schedule, say)
+    candidates = _Candidates(
+        problem, ocp_solver(budget.limit(problem), task, progress=progress), schedule, say
+    )
     for guess in guesses:
-        candidates.solve(guess)
+        if candidates.best is None or budget.allows(f"fine solve from the {guess.label} guess"):
+            candidates.solve(guess)
     for kind in (k for k in types if PROVIDERS[k].after_candidates):
+        if not budget.allows(f"the {kind} guesses"):
+            continue
         provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say, candidates.best_T))
         records.update(provided.record)
         for guess in provided.guesses:
             candidates.solve(perturb(guess))
     if candidates.best is None:  # the search found nothing and no other guess was asked for
         candidates.solve(linear_guess(task))
-    planned = refine_verify(problem, task, candidates.solver, candidates.best, log=say)
+    refine_problem = problem
+    if budget.seconds is not None:  # the refinement's NLPs get what remains of the budget
+        refine_problem = budget.limit(problem)
+        candidates.solver.settings = solver_settings(refine_problem, progress)
+        if problem.transcription.mesh_refinement is not None and not budget.allows("mesh refinement"):
+            refine_problem.transcription.mesh_refinement = None
+    planned = refine_verify(refine_problem, task, candidates.solver, candidates.best, log=say)
     status, reason = outcome(planned)
+    independent = _independent_check(planned, problem, robot, say)
+    if budget.spent or budget.skipped:
+        reason = f"{reason}; time budget of {budget.seconds:g} s spent" + (
+            f" (not run: {', '.join(budget.skipped)})" if budget.skipped else ""
+        )
     return PlanResult(
         problem=problem,
         robot=robot,
@@ -114,10 +159,26 @@ def plan(
         rewinding=records.get("rewinding"),
         search=records.get("search"),
         screening=records.get("screening"),
+        scales=records.get("scales"),
+        check=independent,
+        time_budget=budget.summary(),
         candidates=candidates.rows,
         winner=candidates.winner,
         total_time_s=time.perf_counter() - started,
     )
+
+
+def _independent_check(planned: Planned, problem: Problem, robot: Robot, say: Log) -> dict | None:
+    """The figures of :func:`planner.check` on the plan (its items without re-simulation, which
+    ``planner check`` runs on the written CSV); None when the plan has no usable trajectory."""
+    try:
+        report = check(planned.trajectory, problem, robot=robot, simulate=False)
+    except PlannerError as exc:
+        say(f"independent check not run: {exc}")
+        return None
+    if not report.ok:
+        say("independent check: " + "; ".join(report.failure_lines()))
+    return report.as_dict()
 
 
 def _perturbation(problem: Problem) -> Callable[[Guess], Guess]:

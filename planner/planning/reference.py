@@ -16,9 +16,9 @@ def with_torque_fraction(problem: Problem, fraction: float) -> Problem:
         return problem
     scaled = problem.model_copy(deep=True)
     for joint in scaled.robot.joints.values():
-        if joint.effort_limit is not None:
+        if isinstance(joint.effort_limit, float):  # not 'none'
             joint.effort_limit = joint.effort_limit * fraction
-    if scaled.robot.all_joints is not None and scaled.robot.all_joints.effort_limit is not None:
+    if scaled.robot.all_joints is not None and isinstance(scaled.robot.all_joints.effort_limit, float):
         scaled.robot.all_joints.effort_limit = scaled.robot.all_joints.effort_limit * fraction
     rw = scaled.initial_guess.rewinding
     if rw.max_torque is not None:

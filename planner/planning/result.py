@@ -36,6 +36,13 @@ class PlanResult:
     rewinding: RewindingResult | None = None
     search: SearchResult | None = None
     screening: Screening | None = None
+    scales: dict | None = None
+    """The robot's scales that set the search's defaults (random-path search)."""
+    check: dict | None = None
+    """The independent check of the trajectory (:func:`planner.check`, without re-simulation:
+    ``planner check`` runs that on the written CSV)."""
+    time_budget: dict | None = None
+    """The plan's wall-time budget: seconds, elapsed, spent, what was skipped."""
     candidates: list[Candidate] = field(default_factory=list)
     winner: str = ""
     total_time_s: float = 0.0
@@ -83,6 +90,12 @@ class PlanResult:
             }
         if self.screening is not None:
             out["screening"] = self.screening.summary()
+        if self.scales is not None:
+            out["scales"] = self.scales
+        if self.check is not None:
+            out["check"] = self.check
+        if self.time_budget is not None:
+            out["time_budget"] = self.time_budget
         out["candidates"] = [c.as_dict() for c in self.candidates]
         out["winner"] = self.winner
         out["steps"] = [s.as_dict() for s in sol.steps] if sol else []

@@ -11,14 +11,22 @@ at least ``min_starts``) have reached the best cost so far.
 
 from __future__ import annotations
 
+import contextlib
+import math
+import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..ocp.guess import Guess
 from ..ocp.solve import OCPSolution, Schedule, uniform_fractions
-from ..problem import Problem
+from ..problem import Problem, ScreeningSpec
 from ..tasks import TaskOCP
-from .steps import ocp_solver
+from .budget import Budget
+from .parallel import CoarseJob, local_pool, solve_start
+from .steps import ocp_solver, transcription_of
 
 
 @dataclass
@@ -31,14 +39,43 @@ class Screening:
     kept: list[str] = field(default_factory=list)
     stopped_early: bool = False
     """The best basin was reached by ``agree`` starts before every guess was screened."""
+    workers: int = 1
+    """Processes the starts ran in."""
+    wall_time_s: float = 0.0
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Starts screened, converged, failed, and failed on NaN or Inf (discarded, never silently)."""
+        nan = sum(_non_finite(r) for r in self.rows)
+        converged = sum(bool(r["success"]) for r in self.rows)
+        return {
+            "screened": len(self.rows),
+            "converged": converged,
+            "failed": len(self.rows) - converged - nan,
+            "non_finite": nan,
+        }
 
     def summary(self) -> dict:
         return {
             "transcription": self.transcription,
             "starts": self.rows,
+            "counts": self.counts,
             "kept": self.kept,
             "stopped_early": self.stopped_early,
+            "workers": self.workers,
+            "wall_time_s": self.wall_time_s,
         }
+
+
+def _non_finite(row: dict) -> bool:
+    """A start whose evaluation gave NaN or Inf (IPOPT's Invalid_Number_Detected, an evaluation
+    error, or a non-finite cost or horizon)."""
+    status = str(row["status"])
+    return (
+        "Invalid_Number" in status
+        or status.startswith("error")
+        or not (math.isfinite(row["cost"]) and math.isfinite(row["T"]))
+    )
 
 
 def _agreeing(found: list[tuple[float, OCPSolution, str]]) -> int:
@@ -49,57 +86,132 @@ def _agreeing(found: list[tuple[float, OCPSolution, str]]) -> int:
     return sum(abs(c - best) <= 1e-3 * max(1.0, abs(best)) for c, _, _ in found)
 
 
-def coarse_problem(problem: Problem) -> Problem:
+def coarse_problem(
+    problem: Problem, intervals: int | None = None, spec: ScreeningSpec | None = None
+) -> Problem:
     """The problem on the screening's transcription (its method, the screening's degree and
-    intervals, no mesh refinement)."""
-    spec = problem.initial_guess.screening
+    intervals or ``intervals``, its iteration limit, no mesh refinement); ``spec``: the screening
+    settings (default: the problem's)."""
+    spec = spec or problem.initial_guess.screening
     coarse = problem.model_copy(deep=True)
     tr = coarse.transcription
-    tr.intervals = min(tr.intervals, spec.intervals)
+    tr.intervals = intervals if intervals is not None else min(tr.intervals, spec.intervals)
     tr.degree = min(tr.degree, spec.degree)
     tr.mesh_refinement = None
     coarse.solver.max_iterations = min(coarse.solver.max_iterations, spec.max_iterations)
     return coarse
 
 
+class _Serial:
+    """The starts solved one by one in this process (the NLP built once)."""
+
+    def __init__(self, coarse: Problem, task: TaskOCP) -> None:
+        self.solver = ocp_solver(coarse, task, label=f"{coarse.name} (screening)")
+        self.fractions = uniform_fractions(coarse.transcription.intervals)
+        self.disc = self.solver.solver(self.fractions)[0]
+
+    def run(self, starts: list[np.ndarray], schedule: Schedule) -> list[OCPSolution]:
+        return [self.solver.solve(w0, self.fractions, schedule) for w0 in starts]
+
+
+class _Pooled:
+    """The starts solved as independent tasks of an executor (see :mod:`.parallel`)."""
+
+    def __init__(self, coarse: Problem, task: TaskOCP, executor: Executor) -> None:
+        self.coarse, self.executor = coarse, executor
+        self.bound = tuple(float(b) for b in task.u_bounds[1])
+        tr = coarse.transcription
+        self.disc = transcription_of(tr).build(task.ocp, uniform_fractions(tr.intervals))
+
+    def run(self, starts: list[np.ndarray], schedule: Schedule) -> list[OCPSolution]:
+        jobs = [CoarseJob(self.coarse, self.bound, schedule, w0) for w0 in starts]
+        futures = [self.executor.submit(solve_start, job) for job in jobs]
+        out = []
+        for future in futures:
+            result, steps = future.result()
+            out.append(OCPSolution(self.disc, self.disc.unpack(result.w), result, steps))
+        return out
+
+
+# Longer than 60 lines: the loop of batches with its stop rules (agreement, budget) and the
+# record of every start read best together.
 def screen(
     problem: Problem,
     task: TaskOCP,
     guesses: list[Guess],
     schedule: Schedule,
     say: Callable[[str], None] = lambda _msg: None,
+    overrides: dict | None = None,
+    *,
+    executor: Executor | None = None,
+    workers: int = 1,
+    budget: Budget | None = None,
 ) -> tuple[list[Guess], Screening]:
     """The best ``initial_guess.screening.keep`` distinct coarse solutions (by cost; distinct: 1e-3
-    relative), as guesses marked converged (``info["converged"]``), best first."""
-    spec = problem.initial_guess.screening
-    coarse = coarse_problem(problem)
+    relative), as guesses marked converged (``info["converged"]``), best first.
+
+    ``overrides``: screening settings of the provider (``intervals``, ``agree``, ``min_starts``,
+    ``keep_within``: keep a distinct basin only within this relative cost of the best).
+    ``executor`` (or ``workers`` > 1: a local pool of that many processes) solves the starts as
+    independent tasks, ``workers`` at a time; the agreement rule is applied after each batch, so
+    the result does not depend on which worker finished first. ``budget``: no batch starts once
+    it is spent."""
+    overrides = dict(overrides or {})
+    intervals, keep_within = overrides.pop("intervals", None), overrides.pop("keep_within", math.inf)
+    spec = problem.initial_guess.screening.model_copy(update=overrides)
+    coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
     tr = coarse.transcription
-    solver = ocp_solver(coarse, task, label=f"{problem.name} (screening)")
+    started = time.perf_counter()
     record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}")
-    say(f"screening {len(guesses)} guesses on {record.transcription} ...")
-    found: list[tuple[float, OCPSolution, str]] = []
-    for guess in guesses:
-        solution = solver.solve(guess, uniform_fractions(tr.intervals), schedule)
-        record.rows.append(
-            {
-                "label": guess.label,
-                "status": solution.result.status,
-                "success": solution.success,
-                "T": solution.T,
-                "cost": solution.cost,
-                "iterations": solution.iterations,
-                "solve_time_s": solution.solve_time_s,
-            }
+    with contextlib.ExitStack() as stack:
+        if executor is None and workers > 1 and len(guesses) > 1:
+            executor = stack.enter_context(local_pool(min(workers, len(guesses))))
+        runner = _Pooled(coarse, task, executor) if executor is not None else _Serial(coarse, task)
+        batch = max(1, workers if executor is not None else 1)
+        record.workers = batch
+        say(
+            f"screening {len(guesses)} guesses on {record.transcription}"
+            + (f", {batch} at a time" if batch > 1 else "")
+            + " ..."
         )
-        say(f"  {guess.label}: {solution.result.status}, T = {solution.T:.5g} s, cost = {solution.cost:.5g}")
-        if solution.success:
-            found.append((solution.cost, solution, guess.label))
-        if len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
-            record.stopped_early = len(record.rows) < len(guesses)
-            break
+        found: list[tuple[float, OCPSolution, str]] = []
+        for first in range(0, len(guesses), batch):
+            chunk = guesses[first : first + batch]
+            if budget is not None and not budget.allows(f"screening of {len(guesses) - first} starts"):
+                say(f"  time budget spent: {len(guesses) - first} starts not screened")
+                break
+            starts = [runner.disc.guess(g.state, g.control, g.T) for g in chunk]
+            for guess, solution in zip(chunk, runner.run(starts, schedule), strict=True):
+                record.rows.append(
+                    {
+                        "label": guess.label,
+                        "status": solution.result.status,
+                        "success": solution.success,
+                        "T": solution.T,
+                        "cost": solution.cost,
+                        "iterations": solution.iterations,
+                        "solve_time_s": solution.solve_time_s,
+                    }
+                )
+                say(
+                    f"  {guess.label}: {solution.result.status}, T = {solution.T:.5g} s, cost = {solution.cost:.5g}"
+                )
+                if solution.success and not _non_finite(record.rows[-1]):
+                    found.append((solution.cost, solution, guess.label))
+            if len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
+                record.stopped_early = len(record.rows) < len(guesses)
+                break
+    record.wall_time_s = time.perf_counter() - started
+    counts = record.counts
+    if counts["non_finite"]:
+        say(
+            f"  {counts['non_finite']} of {counts['screened']} starts discarded: NaN or Inf in their evaluation"
+        )
     found.sort(key=lambda item: item[0])
     kept: list[tuple[float, OCPSolution, str]] = []
     for cost, solution, label in found:
+        if kept and cost > kept[0][0] + keep_within * max(1.0, abs(kept[0][0])):
+            break
         if all(abs(cost - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in kept):
             kept.append((cost, solution, label))
         if len(kept) == spec.keep:

@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import ProblemError
 from ..ocp import SolverSettings, Transcription, make_transcription
 from ..ocp.guess import Guess
@@ -59,19 +61,40 @@ def ocp_solver(
     )
 
 
-def refine_mesh(solver: OCPSolver, solution: OCPSolution, tr: TranscriptionSpec) -> OCPSolution:
+def residual_tolerance(task: TaskOCP, given: float | None) -> float:
+    """A passive-residual tolerance [N m]: ``given``, else 1e-6 N m scaled with the robot's
+    torques, 1e-6 x max(1, largest finite torque limit / 10 N m) (a 600 N m arm is not held to
+    the 1e-6 N m of a 10 N m one)."""
+    if given is not None:
+        return float(given)
+    bounds = np.abs(np.concatenate([np.ravel(task.u_bounds[0]), np.ravel(task.u_bounds[1])]))
+    finite = bounds[np.isfinite(bounds)]
+    return 1e-6 * max(1.0, float(finite.max(initial=0.0)) / 10.0)
+
+
+def refine_mesh(
+    solver: OCPSolver,
+    solution: OCPSolution,
+    tr: TranscriptionSpec,
+    tolerance: float | None = None,
+    bound_tolerance: float | None = None,
+) -> OCPSolution:
     """Mesh refinement as the problem's transcription section asks (``tr.mesh_refinement`` set),
     with the local error order of the transcription (collocation: its degree; Hermite-Simpson: 3;
-    RK4 shooting: 4)."""
+    RK4 shooting: 4). ``tolerance`` [N m]: the refinement's own, when it gives none."""
     mr = tr.mesh_refinement
     order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
+    tolerance = mr.tolerance if mr.tolerance is not None else tolerance
+    if tolerance is None:
+        raise ValueError("refine_mesh: the mesh refinement has no tolerance and none was given")
     return solver.refine(
         solution,
-        mr.tolerance,
+        tolerance,
         max_rounds=mr.max_rounds,
         max_intervals=mr.max_intervals,
         samples=mr.samples_per_interval,
         order=order,
+        bound_tolerance=bound_tolerance,
     )
 
 
@@ -92,7 +115,7 @@ def verify_plan(problem: Problem, task: TaskOCP, trajectory: Trajectory, T: floa
         u_bounds=task.u_bounds,
         x_bounds=task.x_bounds,
         boundary=task.boundary_times(T),
-        passive_tolerance=spec.passive_residual,
+        passive_tolerance=residual_tolerance(task, spec.passive_residual),
         bound_tolerance=spec.bounds,
     )
 
@@ -109,8 +132,10 @@ def refine_verify(
     """Refine a converged solution's mesh (when the problem asks), then verify it."""
     tr = problem.transcription
     if solution.success and tr.mesh_refinement is not None:
-        log(f"mesh refinement to {tr.mesh_refinement.tolerance:g} N m ...")
-        solution = refine_mesh(solver, solution, tr)
+        tolerance = residual_tolerance(task, tr.mesh_refinement.tolerance)
+        log(f"mesh refinement to {tolerance:g} N m ...")
+        bounds = problem.outputs.verification.bounds  # the state may not overshoot its bounds between nodes
+        solution = refine_mesh(solver, solution, tr, tolerance, bounds)
         log(f"  {solution.disc.N} intervals, T = {solution.T:.6g} s")
     trajectory = trajectory_of(task, solution)
     return Planned(solution, trajectory, verify_plan(problem, task, trajectory, solution.T))

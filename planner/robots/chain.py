@@ -42,6 +42,9 @@ def serial_chain(
 ) -> str:
     """URDF text of an n-link serial chain of revolute joints, and optionally write it to ``path``.
 
+    The joints are written as URDF ``continuous`` joints (no position limit; velocity="0", i.e.
+    unspecified), which :meth:`planner.Robot.from_urdf` reads as revolute joints without limits.
+
     Joints are ``joint1`` .. ``jointn`` (joint 1 at the base), links ``link1`` .. ``linkn``, and
     a massless frame ``tip`` sits at the far end of link n.
 
@@ -119,12 +122,12 @@ def serial_chain(
         inertia = inertias[i]
         ixx, iyy, izz = (float(inertia),) * 3 if np.ndim(inertia) == 0 else (float(v) for v in inertia)
         lines += [
-            f'  <joint name="{joint_names[i]}" type="revolute">',
+            f'  <joint name="{joint_names[i]}" type="continuous">',
             f'    <parent link="{parent}"/>',
             f'    <child link="link{i + 1}"/>',
             f'    <origin xyz="{along(offset)}" rpy="0 0 0"/>',
             f'    <axis xyz="{axis}"/>',
-            f'    <limit lower="-1000" upper="1000" effort="{_fmt(efforts[i])}" velocity="0"/>',
+            f'    <limit effort="{_fmt(efforts[i])}" velocity="0"/>',
             "  </joint>",
             f'  <link name="link{i + 1}">',
             "    <inertial>",

@@ -73,12 +73,19 @@ def build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
 
 
 def path_bounds(problem: Problem, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds of x = [q; v] along the path: the problem's position limits, the velocity limits."""
+    """Bounds of x = [q; v] along the path: the robot's position limits (the URDF's unless the
+    problem file overrides them; +-inf where there is none) and its velocity limits.
+
+    The problem file's ``position_limits`` are applied again here, so a robot built without
+    :func:`~planner.tasks.load_robot` gets them too (for one that was, they are the same)."""
     nq = robot.nq
     lower, upper = np.full(2 * nq, -np.inf), np.full(2 * nq, np.inf)
+    lower[:nq], upper[:nq] = robot.position_limits
     for j, name in enumerate(robot.joint_names):
         limits = problem.robot.joint_option(name, "position_limits")
-        if limits is not None:
+        if isinstance(limits, str):  # "none": no position limit
+            lower[j], upper[j] = -np.inf, np.inf
+        elif limits is not None:
             lower[j], upper[j] = limits
     lower[nq:], upper[nq:] = -robot.velocity_limit, robot.velocity_limit
     return lower, upper

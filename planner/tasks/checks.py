@@ -16,8 +16,8 @@ TOLERANCE = 1e-12
 def check_boundary_within_limits(
     robot: Robot, entries: list[StateBound], lower: np.ndarray, upper: np.ndarray, where: str
 ) -> None:
-    """Every fixed boundary entry inside the path bounds (joint position limits of the problem,
-    velocity limits)."""
+    """Every fixed boundary entry inside the path bounds: the robot's position and velocity limits
+    (the URDF's, or the problem file's where it sets them)."""
     nq = robot.nq
     for i, e in enumerate(entries):
         if e.value is None or e.wrap:
@@ -28,7 +28,8 @@ def check_boundary_within_limits(
             limit = "position_limits" if i < nq else "velocity_limit"
             raise ProblemError(
                 f"field 'task.{where}.{kind}.{joint}': {e.value:.10g} {unit} is outside the {limit} of joint "
-                f"'{joint}' [{lower[i]:.10g}, {upper[i]:.10g}] {unit}"
+                f"'{joint}' [{lower[i]:.10g}, {upper[i]:.10g}] {unit} (from the URDF unless "
+                f"robot.joints.{joint}.{limit} sets it)"
             )
 
 

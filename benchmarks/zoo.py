@@ -1,0 +1,104 @@
+"""The robot zoo (tests/zoo, issue 11): the default pipeline on minimal problem files, against
+the brute-force references of ``benchmarks/zoo_reference.json`` (``benchmarks/zoo_reference.py``).
+
+Run: ``.venv/bin/python benchmarks/zoo.py [--robots a,b] [--json out.json]``. Prints a Markdown
+table: per robot, T* ours and the reference [s], cost ours / reference, whole-pipeline wall time
+[s] (robot loading, screening, fine solve, refinement, verification), intervals after
+refinement, starts screened (converged / screened), and the status; then the medians.
+Targets (issue 11, this 2-core machine): zoo median <= 10 s, no robot above 60 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from _common import print_table
+
+ROOT = Path(__file__).resolve().parents[1]
+ZOO = ROOT / "tests" / "zoo"
+REFERENCE = Path(__file__).resolve().parent / "zoo_reference.json"
+
+
+def run(name: str) -> dict:
+    from planner import Problem, plan
+
+    problem = Problem.from_yaml(ZOO / f"{name}.yaml")
+    started = time.perf_counter()
+    result = plan(problem)
+    wall = time.perf_counter() - started
+    summary = result.summary()
+    counts = (summary.get("screening") or {}).get("counts", {})
+    return {
+        "robot": name,
+        "status": result.status,
+        "T": summary["final_time"],
+        "cost": summary["cost"],
+        "wall_s": wall,
+        "intervals": summary["transcription"]["intervals"],
+        "screened": counts.get("screened"),
+        "converged": counts.get("converged"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", help="comma-separated zoo robots (default: all)")
+    parser.add_argument("--json", help="also write the rows to this JSON file")
+    args = parser.parse_args(argv)
+    reference = json.loads(REFERENCE.read_text())["robots"]
+    names = args.robots.split(",") if args.robots else sorted(p.stem for p in ZOO.glob("*.yaml"))
+    rows, records = [], []
+    for name in names:
+        r = run(name)
+        ref = reference[name]
+        r["T_reference"], r["cost_reference"] = ref["T_star_s"], ref["cost"]
+        r["cost_ratio"] = r["cost"] / ref["cost"] if r["cost"] is not None else float("nan")
+        records.append(r)
+        rows.append(
+            [
+                name,
+                f"{r['T']:.4f}",
+                f"{ref['T_star_s']:.4f}",
+                f"{r['cost_ratio']:.4f}",
+                f"{r['wall_s']:.1f}",
+                str(r["intervals"]),
+                f"{r['converged']}/{r['screened']}",
+                r["status"],
+            ]
+        )
+        print(
+            f"{name}: {r['status']}, T = {r['T']:.5g} s (reference {ref['T_star_s']:.5g}), {r['wall_s']:.1f} s",
+            file=sys.stderr,
+        )
+    print_table(
+        [
+            "robot",
+            "T* ours [s]",
+            "T* reference [s]",
+            "cost ours / ref",
+            "wall [s]",
+            "intervals",
+            "starts",
+            "status",
+        ],
+        rows,
+    )
+    walls = [r["wall_s"] for r in records]
+    ratios = [r["cost_ratio"] for r in records]
+    print(
+        f"\nmedian wall {statistics.median(walls):.1f} s, max {max(walls):.1f} s; "
+        f"median cost ratio {statistics.median(ratios):.4f}, max {max(ratios):.4f}; "
+        f"solved {sum(r['status'] == 'solved' for r in records)} of {len(records)}"
+    )
+    if args.json:
+        Path(args.json).write_text(json.dumps(records, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

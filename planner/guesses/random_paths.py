@@ -1,0 +1,126 @@
+"""Random smooth paths between the boundary states: the starts of the global search.
+
+A minimal problem file names a robot and a boundary and nothing about how to get there. The
+search then does what a plain direct-collocation multistart does, with its scales read from the
+robot (:mod:`planner.guesses.scales`) instead of from a book: each start is a path
+
+    q(s) = q0 + (qT - q0) s + sum_{k=1..K} a_k sin(k pi s),   s = t / T,
+
+with a_k ~ N(0, amplitude^2) rad per joint, its consistent velocities, zero torque, and a horizon
+T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. K, the number of
+half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up that needs several
+pumps starts from paths that swing). The paths satisfy the boundary states but not the dynamics:
+the coarse collocation solves of the screening make them dynamic, and the best basins reached
+by several independent starts go on to the fine mesh.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..ocp.guess import Guess
+from .base import GuessRequest, Provided
+from .scales import Scales, robot_scales
+
+
+def _progress(s: np.ndarray, swings: int) -> tuple[np.ndarray, np.ndarray]:
+    """rho(s) and d rho / ds: the fraction of the way from q0 to qT. ``swings`` = 0: the straight
+    line rho = s; K > 0: rho = (-1)^K sigma cos(pi K sigma) on the minimum-jerk sigma(s), a swing of
+    growing amplitude that turns back K times and arrives at rest (rho(1) = 1, rho'(1) = 0)."""
+    if swings == 0:
+        return s, np.ones_like(s)
+    sigma = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dsigma = 30 * s**2 - 60 * s**3 + 30 * s**4
+    sign = -1.0 if swings % 2 else 1.0
+    phase = math.pi * swings * sigma
+    rho = sign * sigma * np.cos(phase)
+    drho = sign * (np.cos(phase) - phase * np.sin(phase)) * dsigma
+    return rho, drho
+
+
+def random_path(
+    x0: np.ndarray,
+    xT: np.ndarray,
+    T: float,
+    amplitudes: np.ndarray,
+    nu: int,
+    label: str,
+    swings: int = 0,
+) -> Guess:
+    """The guess q(s) = q0 + (qT - q0) rho(s) + sum_k a_k sin(k pi s) (``amplitudes``: K x nq;
+    rho: see :func:`_progress`)."""
+    nq = len(x0) // 2
+    q0, qT = np.asarray(x0[:nq], dtype=float), np.asarray(xT[:nq], dtype=float)
+    k = np.arange(1, amplitudes.shape[0] + 1, dtype=float)
+
+    def state(t):
+        s = np.clip(np.atleast_1d(t) / T, 0.0, 1.0)[:, None]
+        rho, drho = _progress(s, swings)
+        waves = np.sin(math.pi * s * k[None, :])
+        slopes = math.pi * k[None, :] * np.cos(math.pi * s * k[None, :])
+        q = q0 + rho * (qT - q0) + waves @ amplitudes
+        v = (drho * (qT - q0) + slopes @ amplitudes) / T
+        return np.hstack([q, v])
+
+    return Guess(state, lambda t: np.zeros((len(np.atleast_1d(t)), nu)), T, label)
+
+
+def coarse_intervals(scales: Scales, T_max: float, per_period: int, minimum: int) -> int:
+    """Intervals of a coarse mesh that resolves ``per_period`` intervals per oscillation period
+    over the longest horizon tried (at least ``minimum``; at most 400)."""
+    if scales.period is None:
+        return minimum
+    return int(min(400, max(minimum, math.ceil(per_period * T_max / scales.period))))
+
+
+def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
+    spec = request.problem.initial_guess.random
+    task = request.task
+    scales = robot_scales(task)
+    rng = np.random.default_rng(spec.seed)
+    low, high = (math.log(f * scales.horizon) for f in spec.horizons)
+    lo_T, hi_T = task.ocp.T_bounds
+    nq = task.robot.nq
+    guesses = []
+    for i in range(spec.starts):
+        T = float(np.clip(math.exp(rng.uniform(low, high)), lo_T, hi_T)) if task.ocp.T is None else task.ocp.T
+        swings = 1 if scales.period is None else max(1, round(2.0 * T / scales.period))
+        K = int(rng.integers(1, swings + 2))
+        amplitudes = rng.normal(0.0, spec.amplitude, (K, nq))
+        turns = int(rng.integers(1, swings + 1)) if i % 2 else 0  # every other start swings
+        label = f"random {i + 1} (T = {T:.3g} s, {K} waves" + (f", {turns} turns)" if turns else ")")
+        guesses.append(random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label, turns))
+    return guesses, scales
+
+
+def provide(request: GuessRequest) -> Provided:
+    spec = request.problem.initial_guess.random
+    guesses, scales = random_guesses(request)
+    T_max = max(g.T for g in guesses)
+    intervals = coarse_intervals(
+        scales, T_max, spec.intervals_per_period, request.problem.initial_guess.screening.intervals
+    )
+    request.log(
+        f"random paths: {len(guesses)} starts, horizons {min(g.T for g in guesses):.3g} to {T_max:.3g} s "
+        f"(robot scales: period {scales.period if scales.period is None else round(scales.period, 3)} s, "
+        f"horizon estimate {scales.horizon:.3g} s), coarse N = {intervals}"
+    )
+    return Provided(
+        guesses,
+        record={"scales": scales.as_dict()},
+        screen=True,
+        screening={
+            "intervals": intervals,
+            "agree": spec.agree,
+            "min_starts": spec.min_starts,
+            "max_iterations": spec.max_iterations,
+            "keep": spec.keep,
+            "keep_within": spec.keep_within,
+            "workers": spec.workers,
+        },
+    )
+
+
+__all__ = ["provide", "random_guesses", "random_path"]

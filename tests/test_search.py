@@ -1,0 +1,221 @@
+"""The default global search of a minimum-time problem (issue 11): robot scales, random-path
+starts, NaN-safe screening in worker processes, and the wall-time budget."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from planner.errors import ProblemError
+from planner.guesses import GuessRequest, guess_types
+from planner.guesses.random_paths import random_guesses, random_path
+from planner.guesses.scales import robot_scales
+from planner.ocp.guess import Guess
+from planner.planning import continuation_schedule, plan
+from planner.planning.budget import ENVIRONMENT, Budget
+from planner.planning.screening import screen
+from planner.problem import Problem
+from planner.robots import serial_chain
+from planner.tasks import build_ocp, load_robot
+
+MINIMAL = """
+name: minimal_spong
+robot:
+  name: spong_acrobot
+  joints:
+    joint2: {effort_limit: 8.0}
+task:
+  kind: swing_up
+  initial: {q: [pi, 0]}
+  final: {q: [0, 0]}
+objective: {time: 1.0, effort: 1.0e-3}
+horizon: {T: free}
+"""
+
+
+def _task(text: str = MINIMAL, path=None):
+    problem = Problem.from_text(text, path)
+    return problem, build_ocp(problem, load_robot(problem))
+
+
+def test_a_minimal_minimum_time_file_gets_the_random_path_search():
+    """`initial_guess.type: auto` of a minimum-time problem is the random-path search (any task
+    kind); of a fixed-time swing-up the rewinding guess; else the straight line."""
+    problem = Problem.from_text(MINIMAL)
+    assert guess_types(problem) == ["random"]
+    fixed = Problem.from_text(
+        MINIMAL.replace("time: 1.0, effort: 1.0e-3", "effort: 1.0").replace("T: free", "T: 3.0")
+    )
+    assert guess_types(fixed) == ["rewinding"]
+    assert problem.transcription.mesh_refinement is not None  # refinement is on by default
+    off = Problem.from_text(MINIMAL + "transcription: {mesh_refinement: null}\n")
+    assert off.transcription.mesh_refinement is None
+
+
+def test_scales_of_a_pendulum_are_its_analytic_period_and_holding_torque(tmp_path):
+    """A single link (m = 0.7 kg, L = 0.4 m, lc = 0.25 m, I = 3e-3 kg m^2) hanging at rest: the
+    period is 2 pi sqrt((m lc^2 + I) / (m g lc)) and the holding torque m g lc (to 1e-6
+    relative); a horizontal-plane arm has no period (nothing restores it)."""
+    m, L, lc, inertia, g = 0.7, 0.4, 0.25, 3e-3, 9.81
+    serial_chain(1, m, L, lc, inertia, path=tmp_path / "pendulum.urdf", effort_limits=2.0)
+    text = f"""
+name: pendulum
+robot: {{name: pendulum.urdf, gravity: {g}}}
+task: {{kind: swing_up, initial: {{q: [pi]}}, final: {{q: [0]}}}}
+objective: {{time: 1.0, effort: 1.0e-3}}
+"""
+    (tmp_path / "p.yaml").write_text(text)
+    problem, task = _task(text, tmp_path / "p.yaml")
+    scales = robot_scales(task)
+    period = 2 * math.pi * math.sqrt((m * lc**2 + inertia) / (m * g * lc))
+    assert scales.period == pytest.approx(period, rel=1e-6)
+    assert scales.holding[0] == pytest.approx(m * g * lc, rel=1e-6)
+    assert scales.energy == pytest.approx(2 * m * g * lc, rel=1e-9)
+    assert scales.torque[0] == 2.0
+    planar = serial_chain(2, 1.0, 1.0, 0.5, 0.1, planar=True, path=tmp_path / "planar.urdf")
+    assert planar
+    text = """
+name: planar
+robot: {name: planar.urdf, actuated: [joint1]}
+task: {kind: rest_to_rest, initial: {q: [0, 0]}, final: {q: [1, 0]}}
+objective: {time: 1.0}
+"""
+    (tmp_path / "q.yaml").write_text(text)
+    _, planar_task = _task(text, tmp_path / "q.yaml")
+    assert robot_scales(planar_task).period is None
+
+
+def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
+    """Each random path starts and ends exactly at the boundary states (to 1e-12), at rest, and
+    its velocity is the time derivative of its angles (central differences, 1e-6)."""
+    problem, task = _task()
+    guesses, scales = random_guesses(GuessRequest(problem, task))
+    assert len(guesses) == problem.initial_guess.random.starts
+    lo, hi = (f * scales.horizon for f in problem.initial_guess.random.horizons)
+    for guess in guesses:
+        assert lo * (1 - 1e-12) <= guess.T <= hi * (1 + 1e-12)
+        ends = guess.state(np.array([0.0, guess.T]))
+        assert np.allclose(ends[0, :2], task.x0_guess[:2], atol=1e-12)
+        assert np.allclose(ends[1, :2], task.xT_guess[:2], atol=1e-12)
+        t = np.linspace(0.1, 0.9, 9) * guess.T
+        h = 1e-6 * guess.T
+        dq = (guess.state(t + h)[:, :2] - guess.state(t - h)[:, :2]) / (2 * h)
+        assert np.allclose(dq, guess.state(t)[:, 2:], atol=1e-6 * max(1.0, np.abs(dq).max()))
+    # a damaged path (amplitudes that do not vanish at the ends) is caught by the same check
+    bad = random_path(task.x0_guess, task.xT_guess, 3.0, np.ones((2, 2)), task.ocp.nu, "bad")
+    bent = Guess(lambda t: bad.state(t) + 0.1, bad.control, bad.T)
+    assert not np.allclose(bent.state(np.array([0.0]))[0, :2], task.x0_guess[:2], atol=1e-12)
+
+
+def test_screening_discards_and_counts_starts_that_evaluate_to_nan():
+    """A start whose evaluation gives NaN or Inf (here a path with 1e200 rad amplitudes) is
+    discarded and counted as non-finite in the summary; a sound start beside it still converges
+    and is the one kept."""
+    problem, task = _task()
+    good = random_guesses(GuessRequest(problem, task))[0][2]
+    huge = random_path(task.x0_guess, task.xT_guess, 3.0, np.full((2, 2), 1e200), task.ocp.nu, "huge")
+    kept, record = screen(
+        problem, task, [huge, good], continuation_schedule(problem), overrides={"intervals": 30}
+    )
+    counts = record.counts
+    assert counts == {"screened": 2, "converged": 1, "failed": 0, "non_finite": 1}, record.rows
+    assert record.kept == [good.label]
+    assert record.summary()["counts"]["non_finite"] == 1
+
+
+@pytest.mark.slow
+def test_screening_in_worker_processes_equals_screening_in_this_process():
+    """The starts solved by a pool of 2 spawned workers give the same statuses, costs and
+    horizons as in this process (to 1e-9 relative: the same NLP, rebuilt from the problem)."""
+    problem, task = _task()
+    guesses = random_guesses(GuessRequest(problem, task))[0][:4]
+    schedule = continuation_schedule(problem)
+    overrides = {"intervals": 30, "min_starts": 4, "agree": 4}
+    _, serial = screen(problem, task, guesses, schedule, overrides=overrides)
+    _, pooled = screen(problem, task, guesses, schedule, overrides=overrides, workers=2)
+    assert pooled.workers == 2 and serial.workers == 1
+    assert [r["status"] for r in pooled.rows] == [r["status"] for r in serial.rows]
+    for a, b in zip(serial.rows, pooled.rows, strict=True):
+        assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
+        assert b["T"] == pytest.approx(a["T"], rel=1e-9)
+
+
+def test_a_spent_time_budget_stops_the_plan_with_its_reason():
+    """With a 2 s budget the plan stops starting solves once the budget is spent, finishes within
+    a minute, and says so (reason and summary); the environment's budget is read and checked."""
+    problem = Problem.from_text(MINIMAL + "initial_guess: {random: {workers: 1}}\n")
+    started = time.perf_counter()
+    result = plan(problem, time_budget=2.0)
+    elapsed = time.perf_counter() - started
+    assert elapsed < 60.0
+    summary = result.summary()
+    assert summary["time_budget"]["seconds"] == 2.0
+    assert summary["time_budget"]["spent"] is True
+    assert "time budget of 2 s spent" in result.reason
+    assert summary["screening"]["counts"]["screened"] < problem.initial_guess.random.starts
+
+
+def test_the_budget_comes_from_the_caller_the_file_or_the_environment(monkeypatch):
+    """Caller over problem file over PLANNER_TIME_BUDGET; a budget that is not a positive number
+    is refused naming where it came from."""
+    problem = Problem.from_text(MINIMAL + "solver: {time_budget: 30}\n")
+    monkeypatch.setenv(ENVIRONMENT, "100")
+    assert Budget.of(problem, 5.0).seconds == 5.0
+    assert Budget.of(problem).seconds == 30.0
+    assert Budget.of(Problem.from_text(MINIMAL)).seconds == 100.0
+    monkeypatch.setenv(ENVIRONMENT, "soon")
+    with pytest.raises(ProblemError, match="PLANNER_TIME_BUDGET: expected a number of seconds"):
+        Budget.of(Problem.from_text(MINIMAL))
+    with pytest.raises(ProblemError, match="time budget: expected a positive number"):
+        Budget.of(problem, -1.0)
+    limited = Budget.of(problem, 5.0).limit(problem)
+    assert 0 < limited.solver.options["max_wall_time"] <= 5.0
+    assert "max_wall_time" not in problem.solver.options
+
+
+def test_cli_time_budget_is_validated(tmp_path):
+    """`planner solve --time-budget -1` exits 2 with one line naming the option."""
+    path = tmp_path / "p.yaml"
+    path.write_text(MINIMAL)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "planner.cli",
+            "solve",
+            str(path),
+            "--time-budget",
+            "-1",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 2, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert "time-budget" in run.stderr or "time_budget" in run.stderr
+
+
+def test_a_script_without_a_main_guard_can_plan_in_worker_processes(tmp_path):
+    """A user's plain script (no ``if __name__ == "__main__"``) plans with the screening in worker
+    processes: the workers do not re-import it (as "spawn" would, and fail)."""
+    (tmp_path / "p.yaml").write_text(
+        MINIMAL + "initial_guess: {random: {starts: 2, min_starts: 2, workers: 2}}\n"
+    )
+    script = tmp_path / "user_script.py"
+    script.write_text(
+        "from planner import Problem, plan\n"
+        f"result = plan(Problem.from_yaml({str(tmp_path / 'p.yaml')!r}))\n"
+        "print('screened', result.summary()['screening']['counts']['screened'], 'workers', "
+        "result.summary()['screening']['workers'])\n"
+    )
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "screened 2 workers 2" in run.stdout

@@ -1,0 +1,5 @@
+name: acrobot_large_strong
+robot: {name: acrobot_large_strong.urdf, actuated: [joint2], gravity: 9.81}
+task: {kind: swing_up, initial: {q: [pi, 0]}, final: {q: [0, 0]}}
+objective: {time: 1.0, effort: 2.886e-07}
+horizon: {T: free}

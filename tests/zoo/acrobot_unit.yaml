@@ -1,0 +1,5 @@
+name: acrobot_unit
+robot: {name: acrobot_unit.urdf, actuated: [joint2], gravity: 9.81}
+task: {kind: swing_up, initial: {q: [pi, 0]}, final: {q: [0, 0]}}
+objective: {time: 1.0, effort: 0.01155}
+horizon: {T: free}
