@@ -184,7 +184,7 @@ def test_csv_and_simulation_guesses(tiny, tmp_path):
     problem, result = tiny
     result.trajectory.to_csv(tmp_path / "guess.csv", result.trajectory.uniform_times(0.005))
     data = json.loads(json.dumps(TINY))
-    data["transcription"].pop("mesh_refinement")
+    data["transcription"]["mesh_refinement"] = None  # off: compare the raw solves
     data["initial_guess"] = {"type": "csv", "path": "guess.csv"}
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(data))
     from_csv = plan(Problem.from_yaml(tmp_path / "p.yaml"))

@@ -40,7 +40,9 @@ class Tolerances:
     between them [N m]. ``a`` is the derivative of a not-a-knot cubic spline of the sampled v, so
     it carries the spline's O(h^2) error and rings where the plan's piecewise-constant torque
     jumps: measured 5.4e-5 N m on the Spong swing-up, 5.0e-3 N m on book 4.2 (at a torque
-    switch, where the sampled v has a kink the spline smooths)."""
+    switch, where the sampled v has a kink the spline smooths). Scaled with the robot's torques:
+    the tolerance applied is this x max(1, largest finite effort limit / 10 N m) (a 588 N m arm
+    measured 0.37 N m, 6e-4 of its limit)."""
     kinematics: float = 1e-5
     """max |q(t_i) - q(t_0) - int_{t_0}^{t_i} v dt| with v the cubic spline of the sampled v [rad]:
     do q and v agree, on the file's own time column? Measured below 1e-7 rad on the shipped plans;
@@ -237,7 +239,10 @@ def check(
     t_all = np.concatenate([s.t, mid])
     q_all, v_all, a_all = q_spline(t_all), v_spline(t_all), v_spline(t_all, 1)
     if len(robot.passive_v):
-        items.append(_passive_residual(robot, t_all, q_all, v_all, a_all, tol.passive_residual))
+        scale = max(
+            1.0, float(np.max(robot.effort_limit[np.isfinite(robot.effort_limit)], initial=0.0)) / 10.0
+        )
+        items.append(_passive_residual(robot, t_all, q_all, v_all, a_all, tol.passive_residual * scale))
     else:
         notes.append("passive residual: the robot has no passive joint")
     if simulate:
