@@ -4,9 +4,11 @@ A minimal problem file names a robot and a boundary and nothing about how to get
 search then does what a plain direct-collocation multistart does, with its scales read from the
 robot (:mod:`planner.guesses.scales`) instead of from a book: each start is a path
 
-    q(s) = q0 + (qT - q0) s + sum_{k=1..K} a_k sin(k pi s),   s = t / T,
+    q(s) = q0 + (qT - q0) rho(s) + sum_{k=1..K} a_k sin(k pi s),   s = t / T,
 
-with a_k ~ N(0, amplitude^2) rad per joint, its consistent velocities, zero torque, and a horizon
+with rho(s) = s for every other start and, for the others, a swing of growing amplitude that turns
+back 1 to about 2 T / period times before it arrives (:func:`_progress`), a_k ~ N(0, amplitude^2)
+rad per joint, its consistent velocities, zero torque, and a horizon
 T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. K, the number of
 half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up that needs several
 pumps starts from paths that swing). The paths satisfy the boundary states but not the dynamics:
