@@ -575,6 +575,12 @@ class Robot:
         """Torque [N m] that the joints must receive in total (``pin.rnea``), passive forces excluded."""
         return pin.rnea(self.model, self._data, q, v, a).copy()
 
+    def static_torque_numeric(self, q: np.ndarray) -> np.ndarray:
+        """Torque [N m] each joint must receive to hold the robot still at ``q`` (gravity and
+        springs: ``pin.rnea(q, 0, 0)`` minus the passive forces at rest)."""
+        zero = np.zeros(self.nv)
+        return self.inverse_dynamics_numeric(q, zero, zero) - self.passive_torque_numeric(q, zero)
+
     def mass_matrix_numeric(self, q: np.ndarray) -> np.ndarray:
         """Symmetric joint-space mass matrix M(q) [kg m^2], armature included."""
         M = pin.crba(self.model, self._data, q)

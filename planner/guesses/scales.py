@@ -51,18 +51,13 @@ class Scales:
         }
 
 
-def _static_torque(robot: Robot, q: np.ndarray) -> np.ndarray:
-    zero = np.zeros(robot.nv)
-    return robot.inverse_dynamics_numeric(q, zero, zero) - robot.passive_torque_numeric(q, zero)
-
-
 def _period(robot: Robot, q0: np.ndarray) -> float | None:
     h = 1e-6
     K = np.empty((robot.nv, robot.nv))
     for j in range(robot.nv):
         dq = np.zeros(robot.nv)
         dq[j] = h
-        K[:, j] = (_static_torque(robot, q0 + dq) - _static_torque(robot, q0 - dq)) / (2 * h)
+        K[:, j] = (robot.static_torque_numeric(q0 + dq) - robot.static_torque_numeric(q0 - dq)) / (2 * h)
     M = robot.mass_matrix_numeric(q0)
     w2 = np.linalg.eigvals(np.linalg.solve(M, 0.5 * (K + K.T))).real
     w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
@@ -76,12 +71,12 @@ def robot_scales(task: TaskOCP, *, samples: int = 256, seed: int = 0) -> Scales:
     q0, qT = task.x0_guess[:nq], task.xT_guess[:nq]
     rng = np.random.default_rng(seed)
     configurations = np.vstack([q0, qT, rng.uniform(-math.pi, math.pi, (samples, nq))])
-    static = np.array([_static_torque(robot, q) for q in configurations])
+    static = np.array([robot.static_torque_numeric(q) for q in configurations])
     holding = np.empty(len(robot.actuated_v))
     for k, j in enumerate(robot.actuated_v):  # the best sample, then a local maximization
         best = configurations[int(np.argmax(np.abs(static[:, j])))]
         found = minimize(
-            lambda q, j=j: -abs(_static_torque(robot, q)[j]),
+            lambda q, j=j: -abs(robot.static_torque_numeric(q)[j]),
             best,
             method="Nelder-Mead",
             options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 400 * nq},

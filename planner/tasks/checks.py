@@ -40,9 +40,7 @@ def check_final_rest_is_held(robot: Robot, final: list[StateBound], u_bound: np.
     if any(e.value is None for e in final) or any(e.value != 0.0 for e in final[nq:]):
         return
     q = np.array([e.value for e in final[:nq]])
-    hold = robot.inverse_dynamics_numeric(q, np.zeros(nq), np.zeros(nq)) - robot.passive_torque_numeric(
-        q, np.zeros(nq)
-    )
+    hold = robot.static_torque_numeric(q)
     for i in robot.passive_v:
         if abs(hold[i]) > 1e-9 * max(1.0, float(np.max(np.abs(hold)))):
             raise ProblemError(
