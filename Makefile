@@ -30,15 +30,15 @@ demo: $(STAMP)
 	$(VENV)/bin/planner robots --check
 	$(VENV)/bin/planner solve problems/spong_acrobot_min_time.yaml --out results/spong_acrobot_min_time
 
-# Tests run on every core (pytest-xdist; a module's tests stay on one worker, so its fixtures are
-# computed once).
+# Tests run on every core (pytest-xdist, --dist loadgroup: a module's tests stay on one worker, so
+# its fixtures are computed once; the zoo's robots spread over the workers: tests/conftest.py).
 test: $(STAMP)
-	$(PY) -m pytest -n auto --dist loadscope; status=$$?; \
+	$(PY) -m pytest -n auto --dist loadgroup; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$status
 
 # The fast subset for iteration: everything but the slow reproductions.
 test-fast: $(STAMP)
-	$(PY) -m pytest -n auto --dist loadscope -m "not slow"
+	$(PY) -m pytest -n auto --dist loadgroup -m "not slow"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bridge.py

@@ -2,7 +2,10 @@
 
 One good trajectory is planned once per module (book 4.2's planar Acrobot, about 15 s) and
 written as ``planner solve`` writes it (1 ms samples); each test then damages a copy in one way
-and asserts that the check named for that damage fails, by the amount the damage implies."""
+and asserts that the check named for that damage fails, by the amount the damage implies. The
+same is done on a file of the zoo's fastest arm (acrobot_tiny) that is exact by construction (a
+bang-bang motion integrated to 1e-12, no solve), where the kinematics and re-simulation
+tolerances, derived from the file and the robot, must hold although the former fixed ones did not."""
 
 from __future__ import annotations
 
@@ -11,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 import planner
 from planner.checking import DEFAULT_TOLERANCES, parse_column_map, read_samples
+from planner.checking.check import _period
 from planner.cli import main
 from planner.errors import InputError
 
@@ -22,12 +27,18 @@ PROBLEM = ROOT / "problems" / "book_4_2_planar_acrobot.yaml"
 
 
 @pytest.fixture(scope="module")
-def good(tmp_path_factory):
+def good_result():
+    """Book 4.2 planned by the pipeline (the module's one solve, about 15 s)."""
+    result = planner.plan(planner.Problem.from_yaml(PROBLEM))
+    assert result.solved, result.reason
+    return result
+
+
+@pytest.fixture(scope="module")
+def good(good_result, tmp_path_factory):
     """(problem, trajectory, CSV path, header, rows) of a solved, written plan."""
-    problem = planner.Problem.from_yaml(PROBLEM)
-    result = planner.plan(problem)
-    assert result.solved
-    traj = result.trajectory
+    problem = good_result.problem
+    traj = good_result.trajectory
     path = tmp_path_factory.mktemp("check") / "trajectory.csv"
     traj.to_csv(path, traj.uniform_times(problem.outputs.sample_period))
     with path.open() as f:
@@ -56,17 +67,27 @@ def _variant(problem_text_edit) -> planner.Problem:
 
 
 def test_a_good_plan_passes_every_check(good, good_report):
-    """The written plan passes every item, with the figures measured when the tolerances were
-    chosen (Tolerances docstrings): passive residual 5.0e-3 N m, window deviation 1.9e-4, final
-    deviation 3.7e-6, boundary 1e-12 (each within a factor 3); the Trajectory object checks as
-    its CSV does (figures equal to 1e-9 relative)."""
+    """The written plan passes every item, with the figures and the file-derived tolerances
+    measured when the rules were chosen (Tolerances docstrings), each within a factor 3: passive
+    residual 5.0e-3 N m; kinematics 6.7e-7 rad against 1.6e-5 rad (the cubic-trapezoid quadrature
+    difference, about h^2/12 x the file's acceleration range); re-simulation over the horizon
+    1.9e-4 against 1.0e-2 (3 x its sensitivity to adverse half-sample torque shifts, 3.4e-3), final
+    3.7e-6, windowed (50 ms = T / 40: no gravity in the horizontal plane) 1.0e-5 against 3.5e-5
+    (2 x (the window's sensitivity + 1e-3 x the largest));
+    boundary 1e-12. The Trajectory object checks as its CSV does (figures equal to 1e-9 relative)."""
     problem, traj, _, _, _ = good
     report = good_report
     assert report.ok, report.failure_lines()
     assert report.samples == 2015
     assert 5.0e-3 / 3 < report["passive residual"].figure < 5.0e-3 * 3
-    assert 1.9e-4 / 3 < report["simulation window"].figure < 1.9e-4 * 3
+    kinematics = report["kinematics"]
+    assert kinematics.figure < 6.7e-7 * 3 and 1.6e-5 / 3 < kinematics.tolerance < 1.6e-5 * 3
+    assert 1.9e-4 / 3 < report["simulation max"].figure < 1.9e-4 * 3
+    assert 1.0e-2 / 3 < report["simulation max"].tolerance < 1.0e-2 * 3
     assert report["simulation final"].figure < 3.7e-6 * 3
+    window = report["simulation window"]
+    assert window.figure < 1.0e-5 * 3 and 3.5e-5 / 3 < window.tolerance < 3.5e-5 * 3
+    assert "restarts every 0.0503 s = 0.025 x T" in window.where
     assert report["final state"].figure < 1e-9
     assert report["torque limits"].figure == 0.0
     same = planner.check(traj, problem)
@@ -77,8 +98,9 @@ def test_a_good_plan_passes_every_check(good, good_report):
 
 def test_one_torque_sample_flipped_fails_the_windowed_simulation(good, tmp_path):
     """One torque sample (t = 0.6 s, |u| = 2.595 N m at the limit) flipped in sign: the windowed
-    re-simulation deviation rises above its tolerance 5e-4 (measured 8e-4), while the limits and
-    the residual (which do not depend on u) still hold."""
+    re-simulation deviation (measured 8.0e-4) rises above its window's tolerance (4.0e-4, twice
+    the window's half-sample sensitivity; measured ratio 2.0, asserted > 1.3), in the window
+    holding t = 0.6 s, while the limits and the residual (which do not depend on u) still hold."""
     problem, _, _, header, data = good
     k, col = 600, header.index("u_joint2")
     damaged = data.copy()
@@ -86,8 +108,9 @@ def test_one_torque_sample_flipped_fails_the_windowed_simulation(good, tmp_path)
     damaged[k, col] = -damaged[k, col]
     report = planner.check(_write(tmp_path / "t.csv", header, damaged), problem)
     item = report["simulation window"]
-    assert not item.ok and item.figure > 1.3 * DEFAULT_TOLERANCES.simulation_window
-    assert "t = 0.6" in item.where
+    assert not item.ok and item.figure > 1.3 * item.tolerance
+    first, last = (float(x) for x in item.where.split("window t = ")[1].split(" s")[0].split(".."))
+    assert first <= 0.6 <= last
     assert report["torque limits"].ok and report["passive residual"].ok
 
 
@@ -103,13 +126,15 @@ def test_a_shifted_time_column_fails_the_horizon(good, tmp_path):
 
 def test_a_stretched_time_column_fails_the_kinematics(good, tmp_path):
     """Times stretched by 0.1 %: q no longer integrates v; the drift is about 0.1 % of the
-    joint-2 travel 14.1 rad (1.4e-2 rad, within 20 %), far above 1e-5 rad."""
+    joint-2 travel 14.1 rad (1.4e-2 rad, within 20 %), far above the file's quadrature-error
+    tolerance (1.6e-5 rad, which the stretch leaves within 1 %)."""
     problem, _, _, header, data = good
     damaged = data.copy()
     damaged[:, 0] *= 1.001
     report = planner.check(_write(tmp_path / "t.csv", header, damaged), problem, simulate=False)
     assert not report["kinematics"].ok
     assert report["kinematics"].figure == pytest.approx(1.41e-2, rel=0.2)
+    assert report["kinematics"].tolerance == pytest.approx(1.6e-5, rel=0.01)
 
 
 def test_a_consistent_passive_joint_detour_fails_the_residual(good, tmp_path):
@@ -257,3 +282,139 @@ def test_non_increasing_times_are_bad_input(good, tmp_path):
     damaged[1, 0] = damaged[0, 0]
     with pytest.raises(InputError, match="row 3, column 't': times must increase"):
         read_samples(_write(tmp_path / "t.csv", header, damaged), ["joint1", "joint2"], ["joint2"])
+
+
+# ------------------------------------------------------------ a fast zoo robot (issue 12, item 1)
+ZOO_TINY = ROOT / "tests" / "zoo" / "acrobot_tiny.yaml"
+SWITCHES = (0.1234, 0.2871, 0.4519, 0.6302)
+"""Switch times of the bang-bang torque [s], between the 1 ms samples."""
+
+
+@pytest.fixture(scope="module")
+def fast(tmp_path_factory):
+    """(problem, robot, header, rows, path) of a file that is exact by construction on the zoo's
+    fastest arm (acrobot_tiny: 0.2 m links, u_max 0.294 N m, slowest period 1.05 s): from hanging
+    at rest, u = +-u_max switching at SWITCHES, integrated arc by arc with DOP853 (rtol = atol =
+    1e-12) on the numeric plant and sampled every 1 ms for 0.8 s, the torque column as the plan
+    would write it (the arc's value at each sample). No solve: about 0.5 s."""
+    problem = planner.Problem.from_yaml(ZOO_TINY)
+    robot = planner.tasks.load_robot(problem)
+    u_max = float(robot.effort_limit[0])
+    t = np.arange(801) * 1e-3
+    edges = np.r_[0.0, SWITCHES, t[-1]]
+    x = np.array([np.pi, 0.0, 0.0, 0.0])
+    rows = []
+    for k in range(len(edges) - 1):
+        u = u_max * (-1) ** k
+
+        def f(_t, y, u=u):
+            return np.r_[y[2:], robot.forward_dynamics_numeric(y[:2], y[2:], np.array([u]))]
+
+        sol = solve_ivp(f, edges[k : k + 2], x, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
+        x = sol.y[:, -1]
+        inside = (t >= edges[k]) & ((t < edges[k + 1]) | (k == len(edges) - 2))
+        rows.append(np.column_stack([t[inside], sol.sol(t[inside]).T, np.full(inside.sum(), u)]))
+    header = ["t", "q_joint1", "q_joint2", "v_joint1", "v_joint2", "u_joint2"]
+    data = np.vstack(rows)
+    path = _write(tmp_path_factory.mktemp("fast") / "trajectory.csv", header, data)
+    return problem, robot, header, data, path
+
+
+@pytest.fixture(scope="module")
+def fast_report(fast):
+    """The check of the exact fast file (about 2-4 s: 800 samples, six plant copies)."""
+    problem, robot, _, _, path = fast
+    return planner.check(path, problem, robot=robot)
+
+
+def test_an_exact_file_of_the_fastest_zoo_arm_passes_the_file_derived_tolerances(fast, fast_report):
+    """The exact bang-bang file of acrobot_tiny passes kinematics and the three simulation items,
+    whose figures exceed the former fixed tolerances (1e-5 rad, 1e-2, 5e-4: measured 2.7e-5 rad,
+    2.5e-2, 6.2e-3) but not the rules': measured figure / tolerance 0.30 (kinematics, against
+    9.1e-5 rad), 0.14 (max, against 0.18 = 3 x the adverse half-sample sensitivity), 0.08
+    (final), 0.40 (window, 21 ms = 0.02 x the 1.05 s period, against 2 x S), each asserted < 0.9
+    and above half the measured ratio; the figures to within a factor 2. The boundary items
+    are not asserted (the file is not a swing-up). Cost: the fixtures, about 3-5 s."""
+    report = fast_report
+    for name, figure, ratio in (
+        ("kinematics", 2.7e-5, 0.30),
+        ("simulation max", 2.5e-2, 0.14),
+        ("simulation final", 1.4e-2, 0.08),
+        ("simulation window", 6.2e-3, 0.40),
+    ):
+        item = report[name]
+        assert item.ok and item.figure / item.tolerance < 0.9, (name, item)
+        assert figure / 2 < item.figure < figure * 2, (name, item.figure)
+        assert ratio / 2 < item.figure / item.tolerance, (name, item.figure / item.tolerance)
+    assert "restarts every 0.021 s = 0.02 x period 1.05 s" in report["simulation window"].where
+
+
+def test_the_window_follows_the_robots_slowest_period(fast):
+    """The check's period of acrobot_tiny about hanging equals the search's
+    (``planner.guesses.scales.robot_scales``, computed apart) to 1e-9 relative: 1.048 s; and it is
+    the same about upright (|omega^2|, to 1e-6), so an upright start gets the same window."""
+    from planner.guesses.scales import robot_scales
+
+    problem, robot, _, _, _ = fast
+    period = _period(robot, np.array([np.pi, 0.0]))
+    assert period == pytest.approx(robot_scales(planner.tasks.build_ocp(problem, robot)).period, rel=1e-9)
+    assert period == pytest.approx(1.048, abs=1e-3)
+    assert _period(robot, np.zeros(2)) == pytest.approx(period, rel=1e-6)
+
+
+def test_a_flipped_saturated_sample_of_the_fast_arm_fails_the_windowed_simulation(fast, tmp_path):
+    """The sample at t = 0.35 s (inside a saturated arc, u = +u_max) flipped in sign: the window
+    holding it fails (measured 1.97x its tolerance, asserted > 1.3x); kinematics still holds (u
+    plays no part in it). The horizon items do not see it (final 0.36x its tolerance): this arm's
+    open loop grows adverse half-sample shifts alone to 5e-2 by 0.8 s, a local error needs the
+    windows."""
+    problem, robot, header, data, _ = fast
+    damaged = data.copy()
+    k = 350
+    assert damaged[k, 5] == pytest.approx(float(robot.effort_limit[0]), abs=1e-12)
+    damaged[k, 5] = -damaged[k, 5]
+    report = planner.check(_write(tmp_path / "t.csv", header, damaged), problem, robot=robot)
+    window = report["simulation window"]
+    assert not window.ok and window.figure > 1.3 * window.tolerance
+    first, last = (float(x) for x in window.where.split("window t = ")[1].split(" s")[0].split(".."))
+    assert first <= 0.35 <= last
+    assert report["kinematics"].ok
+
+
+def test_a_stretched_time_column_of_the_fast_arm_fails_the_kinematics(fast, tmp_path):
+    """Times of the fast file stretched by 0.1 %: the kinematics drift (measured 1.8e-3 rad) is
+    about 20x its tolerance (9.1e-5 rad), asserted > 10x."""
+    problem, robot, header, data, _ = fast
+    damaged = data.copy()
+    damaged[:, 0] *= 1.001
+    report = planner.check(_write(tmp_path / "t.csv", header, damaged), problem, robot=robot, simulate=False)
+    item = report["kinematics"]
+    assert item.figure > 10 * item.tolerance
+    assert item.tolerance == pytest.approx(9.1e-5, rel=0.05)
+
+
+def test_the_pipeline_fails_a_converged_verified_plan_whose_independent_check_fails(good_result):
+    """The pipeline's status follows the independent check (issue 12, item 1): book 4.2's plan
+    (converged, verified) with its own problem is "solved"; against the problem with the joint-2
+    effort limit lowered to 2.5 N m (the plan uses 2.595) it is "failed", the reason naming the
+    torque-limit item and its excess 0.095 N m (printed to 4 digits); a check that cannot run (the
+    3-joint PAA's problem for this 2-joint plan) is "failed" naming the mismatch. Cost: three
+    checks without re-simulation, under 1 s."""
+    from planner.planning.pipeline import _independent_check, outcome
+    from planner.planning.steps import Planned
+
+    r = good_result
+    planned = Planned(r.solution, r.trajectory, r.verification)
+    said: list[str] = []
+    independent = _independent_check(planned, r.problem, r.robot, said.append)
+    assert independent == r.check
+    assert independent["ok"] and outcome(planned, independent) == ("solved", "converged and verified")
+    lowered = _variant(lambda s: s.replace("joint2: {effort_limit: 2.595}", "joint2: {effort_limit: 2.5}"))
+    independent = _independent_check(planned, lowered, planner.tasks.load_robot(lowered), said.append)
+    status, reason = outcome(planned, independent)
+    assert status == "failed" and reason.startswith("independent check failed: torque limits 9.500e-02 N m")
+    assert said[-1].startswith("independent check: torque limits")
+    paa = planner.Problem.from_yaml(ROOT / "problems" / "book_4_3_planar_paa.yaml")
+    independent = _independent_check(planned, paa, planner.tasks.load_robot(paa), said.append)
+    status, reason = outcome(planned, independent)
+    assert status == "failed" and "could not run" in reason and "do not match" in reason

@@ -11,7 +11,7 @@ from planner.control.base import Controller, wrap_angles
 from planner.control.lqr import linearization
 from planner.control.pole_placement import PolePlacement, ackermann
 from planner.guesses.rewinding import rewinding
-from planner.metrics import scores, scores_of
+from planner.metrics import scores
 from planner.problem import RewindingSpec
 from planner.sim import BodyScaling, Impulse, MeasurementNoise, Perturbations, energy_drift, simulate
 
@@ -235,11 +235,11 @@ def test_ackermann_places_the_book_poles(rewound):
 @pytest.mark.slow
 def test_book_3_2_pole_placement_stabilizes_nominally(rewound):
     """Book 3.2: from rest straight down, the rewound trajectory tracked with (frozen-time)
-    pole placement at -5.5, -8, -10, -15, then held 2 s at upright: |x - x_up| < 1e-3 on the
-    true state (1.0e-4 here)."""
+    pole placement at -5.5, -8, -10, -15, then held 2 s at upright: |x - x_up| = 1.04e-4 on the
+    true state (the README's figure, to the 3 digits printed: 5e-7)."""
     robot, rw = rewound
     result = simulate(robot, PolePlacement(robot, rw.trajectory), np.array([np.pi, 0, 0, 0]), rw.t_d + 2.0)
-    assert np.linalg.norm(wrap_angles(result.x[-1], 2)) < 1e-3
+    assert np.linalg.norm(wrap_angles(result.x[-1], 2)) == pytest.approx(1.04e-4, abs=5e-7)
 
 
 @pytest.mark.slow
@@ -247,7 +247,8 @@ def test_book_3_2_perturbed_case_does_not_reproduce(rewound):
     """The book's robustness case (m1, J1 +10 %, m2, J2 -10 %, uniform noise peak 0.1 rad and
     0.3 rad/s, friction 0.0002 and 0.002 N m s/rad): 'still stabilized' does not reproduce.
     Pole placement diverges with the parameter errors alone; TVLQR (Q = diag(1, 1, 0.01, 0.01),
-    R = 10) handles parameters and friction (|x - x_up| < 1e-3) but no linear controller survives
+    R = 10) handles parameters and friction (|x - x_up| = 1.5e-6, the README's figure to the 2
+    digits printed: 5e-8) but no linear controller survives
     the noise: 0.1 rad times a gain of ~1.5 is ~0.15 N m of torque noise, twice the whole
     feedforward peak (0.074 N m) of this 0.19 kg robot."""
     robot, rw = rewound
@@ -266,7 +267,7 @@ def test_book_3_2_perturbed_case_does_not_reproduce(rewound):
     pp = PolePlacement(robot, rw.trajectory)
     tv = TVLQR(robot, rw.trajectory, Q=[1, 1, 0.01, 0.01], R=10.0)
     assert final(pp, Perturbations(bodies=scaled)) > 1.0
-    assert final(tv, params) < 1e-3
+    assert final(tv, params) == pytest.approx(1.5e-6, abs=5e-8)
     assert final(pp, book) > 1e-1 and final(tv, book) > 1e-1
 
 
@@ -274,13 +275,19 @@ def test_book_3_2_perturbed_case_does_not_reproduce(rewound):
 def test_tvlqr_tracks_the_time_optimal_swing_up():
     """Spong's Acrobot, the time-optimal swing-up planned within 70 % of |u| <= 8 N m, tracked by
     TVLQR (Q = diag(1000, 100, 100, 10), R = 0.1) on a plant saturating at 8 N m: success
-    nominally and in at least 8 of the 10 +-10 % cases (each mass, each inertia, all together),
+    nominally, with each control delay of 1 to 5 ms and with the mid-trajectory impulse (the
+    README's claims; the delay and impulse cases track the same planned reference, no second
+    plan), and in at least 8 of the 10 +-10 % cases (each mass, each inertia, all together),
     a rate: the joint-2 inertia +10 % case fails with every plan seen, joint-2 mass -10 % with
     some (plans that differ at rounding level between machines and code versions decide it, so an
     exact set of cases is not a claim that holds); PD + feedforward and feedforward alone fail
-    even nominally."""
+    even nominally. The nominal TVLQR's *commanded* torque (before the plant's 8 N m clip) peaks
+    at 5.89 N m (the README's figure, 5e-3): the clip never acts, the success is the controller's
+    (this replaces max |applied u| <= 8, which the clip guarantees)."""
+    from planner.closed_loop import run_study
     from planner.problem import Problem
-    from planner.robustness import robustness
+    from planner.robustness import initial_state, robustness
+    from planner.tasks import load_robot
 
     problem = Problem.from_yaml("problems/spong_acrobot_min_time.yaml")
     study = robustness(
@@ -294,7 +301,21 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     assert len(failing) <= 2 and "joint2 inertia +10 %" in failing, failing
     assert not by[("pd", "nominal")] and not by[("feedforward", "nominal")]
     nominal = next(r for r in study.runs if r.controller == "tvlqr" and r.case == "nominal")
-    assert nominal.scores.final_error < 1e-6 and nominal.scores.max_abs_u <= 8.0 + 1e-12
+    assert nominal.scores.final_error < 1e-6
+    commanded = np.abs(nominal.result.commanded[:, 0])
+    assert commanded.max() == pytest.approx(5.89, abs=5e-3), commanded.max()
+    reference = study.plan.trajectory
+    extra = run_study(
+        problem,
+        load_robot(problem),
+        reference,
+        x0=initial_state(study.plan.task, reference),
+        controllers=["tvlqr"],
+        case_sets=["delays", "impulse"],
+    )
+    cases = {r.case: (r.converged, r.scores.final_error) for r in extra.runs}
+    assert len(cases) == 6 and sum("delay" in c for c in cases) == 5, cases
+    assert all(ok for ok, _ in cases.values()), cases
 
 
 def test_pd_and_replay_interfaces():
@@ -318,4 +339,6 @@ def test_pd_and_replay_interfaces():
     assert ff(0.5, np.zeros(4))[0] == pytest.approx(1.0)
     pd = PDFeedforward(traj, robot.actuated_v, kp=2.0, kd=0.0)
     assert pd(0.5, np.array([0, 0.5, 0, 0]))[0] == pytest.approx(1.0 - 1.0)
-    assert len(pd.log) == 1 and scores_of  # the log records every call
+    assert len(pd.log) == 1
+    pd(0.7, np.zeros(4))
+    assert len(pd.log) == 2  # the log records every call

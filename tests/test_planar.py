@@ -164,7 +164,7 @@ def test_book_4_3_staged_controller_reaches_the_end_point_with_our_targets_not_t
 def test_book_4_4_two_stage_scheme_for_a_pa3():
     """4.4 (n = 4): stage 1 moves joints 2 and 3 together (joint 4 held), stage 2 the virtual
     Acrobot's joint 4. q1mid from the stage-1 motion matches the simulated q1 at the switch
-    (1e-4 rad), and the closed loop puts the end point within 1e-3 m of the target."""
+    (1e-4 rad), and the closed loop puts the end point within 1e-6 m of the target (README)."""
     robot = robots.load("planar_pa3")
     found = two_stage_targets(robot, PA3_TARGET, ["joint2", "joint3"], "joint4", starts=6, seed=0)
     assert found.error < 1e-9
@@ -173,7 +173,7 @@ def test_book_4_4_two_stage_scheme_for_a_pa3():
     assert len(controller.switch_times) == 1
     k = int(np.searchsorted(result.t, controller.switch_times[0]))
     assert result.x[k, 0] == pytest.approx(found.q_mid[0], abs=1e-4)
-    assert row.final_error < 1e-3
+    assert row.final_error < 1e-6, row.final_error  # README: "end point within 1e-6 m"
     assert row.momentum_drift < 1e-9
     with pytest.raises(RobotError, match="virtual joint"):
         two_stage_targets(robot, PA3_TARGET, ["joint2", "joint4"], "joint4")
@@ -218,25 +218,38 @@ def book_4_3_plan():
 
 def _optimal_vs_staged(name, robot, stages, target, lam, Q, R, result=None):
     """Plan the problem (unless planned), run the staged method, then track the plan with TVLQR
-    saturated at the staged method's own peak torques (equal peak torque at most, by construction)."""
+    saturated at the staged method's own peak torques (so the *applied* peak is at most the staged
+    one by construction: the tests compare the *commanded* torque, see ``_commanded``)."""
     result = result or plan(Problem.from_yaml(PROBLEMS / f"{name}.yaml"))
     assert result.solved, result.reason
     staged, _, _ = run_staged(robot, stages, target, 30.0, lam=lam)
     traj = result.trajectory
-    ours, _ = run_tvlqr(robot, traj, target, traj.duration + 2.0, Q=Q, R=R, saturation=staged.max_abs_u)
-    return result, staged, ours
+    ours, sim = run_tvlqr(robot, traj, target, traj.duration + 2.0, Q=Q, R=R, saturation=staged.max_abs_u)
+    return result, staged, ours, sim
+
+
+def _commanded(robot, sim, saturation):
+    """Per active joint: the peak of the TVLQR's commanded (unsaturated) torque [N m] and the
+    fraction of control samples at which the command exceeds the saturation (so is clipped)."""
+    u = np.abs(sim.commanded)
+    return {
+        j: (float(np.max(u[:, i])), float(np.mean(u[:, i] > saturation[j])))
+        for i, j in enumerate(robot.actuated)
+    }
 
 
 @pytest.mark.slow
 def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
-    """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.0134 s
-    (1e-3), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.8828
-    N m): within 1 mm at 2.00 s vs 11.11 s (ratio 0.18 < 0.2) at no higher peak torque; final error
-    < 1e-3 m, M_p v below 1e-9."""
+    """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.013 s
+    (5e-4), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.8828
+    N m): within 1 mm at 2.00 s (5e-3) vs 11.11 s, ratio 0.180 (5e-4); the applied peak 2.70 N m
+    (5e-3), ratio 0.94 to the staged peak (5e-3), and the *commanded* peak is below the saturation
+    too (never clipped: the 0.94 is a result, not the clip); int u^2 ratio 2.35 (5e-3); final error
+    3.8e-6 m (5e-8), M_p v below 1e-9. These are the README's figures at the precision printed."""
     c = AcrobotAngleConstraint.of(acrobot)
     t = acrobot_targets(c, 4.284, 1.54)
     target = end_point(acrobot, np.array([t.q1, t.q2]))
-    result, staged, ours = _optimal_vs_staged(
+    result, staged, ours, sim = _optimal_vs_staged(
         "book_4_2_planar_acrobot",
         acrobot,
         [{"joint2": t.q2}],
@@ -245,24 +258,34 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
         [1000, 1000, 100, 100],
         0.01,
     )
-    assert result.trajectory.duration == pytest.approx(2.0134, abs=1e-3)
+    assert result.trajectory.duration == pytest.approx(2.013, abs=5e-4)
     assert result.trajectory.state(result.trajectory.tf)[0][0] == pytest.approx(BOOK_42_Q1, abs=1e-4)
-    assert ours.time_to_target / staged.time_to_target < 0.2
-    assert ours.max_abs_u["joint2"] <= staged.max_abs_u["joint2"]
-    assert ours.final_error < 1e-3
+    assert ours.time_to_target == pytest.approx(2.00, abs=5e-3)
+    assert ours.time_to_target / staged.time_to_target == pytest.approx(0.180, abs=5e-4)
+    assert ours.max_abs_u["joint2"] == pytest.approx(2.70, abs=5e-3)
+    assert ours.max_abs_u["joint2"] / staged.max_abs_u["joint2"] == pytest.approx(0.94, abs=5e-3)
+    peak, clipped = _commanded(acrobot, sim, staged.max_abs_u)["joint2"]
+    assert peak < staged.max_abs_u["joint2"] and clipped == 0.0, (peak, clipped)
+    assert ours.effort / staged.effort == pytest.approx(2.35, abs=5e-3)
+    assert ours.final_error == pytest.approx(3.8e-6, abs=5e-8)
     assert ours.momentum_drift < 1e-9
 
 
 @pytest.mark.slow
 def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets, book_4_3_plan):
     """4.3: minimum time under 90 % of the staged method's peak torques (7.03, 1.71 N m), all
-    active joints at once: T* = 1.562 s (1e-3; the screened passive-path guesses reach this basin
+    active joints at once: T* = 1.562 s (5e-4; the screened passive-path guesses reach this basin
     from several stage-order and horizon starts; the single guess of the first wave ended at
-    2.0305 s, or 1.9729 s on another machine). Tracked with TVLQR saturated at the staged peaks
-    (7.806, 1.897 N m): within 1 mm of (1.7, -1.2) m at 1.55 s vs the staged method's 17.78 s
-    (ratio 0.087 < 0.1) at no higher peak torques; final error < 1e-3 m, M_p v below 1e-9."""
+    2.0305 s, or 1.9729 s on another machine). The staged method: peaks 7.806 / 1.897 N m (5e-4),
+    within 1 mm at 17.78 s (0.05). Tracked with TVLQR saturated at those peaks: within 1 mm of
+    (1.7, -1.2) m at 1.55 s (5e-3), ratio 0.087 (5e-4) to the staged time; applied peaks 7.12 N m
+    (5e-3) and joint 3 at its clip. The *commanded* (unsaturated) torque shows what the clip hides:
+    joint 2 peaks at 7.12 N m (5e-3; ratio 0.91 to the staged peak) and is never clipped; joint 3's
+    command peaks at 1.897 N m (5e-4; ratio 1.00), above the clip by less than 1e-3 N m and clipped
+    on less than 0.1 % of the control samples (1 of 3562 here). int u^2 ratio 1.98 (5e-3); final
+    error < 1e-5 m, M_p v below 1e-9. The README's figures at the precision printed."""
     stages = [{"joint2": paa_targets.targets["joint2"]}, {"joint3": paa_targets.targets["joint3"]}]
-    result, staged, ours = _optimal_vs_staged(
+    result, staged, ours, sim = _optimal_vs_staged(
         "book_4_3_planar_paa",
         paa,
         stages,
@@ -272,18 +295,24 @@ def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets,
         0.01,
         book_4_3_plan,
     )
-    assert result.trajectory.duration == pytest.approx(1.562, abs=1e-3)
+    assert result.trajectory.duration == pytest.approx(1.562, abs=5e-4)
     coarse = [row["T"] for row in result.screening.rows if row["success"]]
     assert sum(abs(T - min(coarse)) < 1e-3 * min(coarse) for T in coarse) >= 2  # not one lucky start
     assert staged.time_to_target == pytest.approx(17.78, abs=0.05)
-    assert ours.time_to_target / staged.time_to_target < 0.1
+    assert staged.max_abs_u["joint2"] == pytest.approx(7.806, abs=5e-4)
+    assert staged.max_abs_u["joint3"] == pytest.approx(1.897, abs=5e-4)
+    assert ours.time_to_target / staged.time_to_target == pytest.approx(0.087, abs=5e-4)
     assert ours.time_to_target == pytest.approx(1.55, abs=0.005)
     assert ours.max_abs_u["joint2"] == pytest.approx(7.12, abs=0.005)
     assert ours.effort / staged.effort == pytest.approx(1.98, abs=0.005)
+    commanded = _commanded(paa, sim, staged.max_abs_u)
+    (peak2, clipped2), (peak3, clipped3) = commanded["joint2"], commanded["joint3"]
+    assert peak2 == pytest.approx(7.12, abs=5e-3) and clipped2 == 0.0, commanded
+    assert peak2 / staged.max_abs_u["joint2"] == pytest.approx(0.91, abs=5e-3), commanded
+    assert peak3 == pytest.approx(1.897, abs=5e-4), commanded
+    assert peak3 / staged.max_abs_u["joint3"] == pytest.approx(1.00, abs=5e-3), commanded
+    assert peak3 - staged.max_abs_u["joint3"] < 1e-3 and clipped3 < 1e-3, commanded
     assert ours.final_error < 1e-5
-    for joint in ("joint2", "joint3"):
-        assert ours.max_abs_u[joint] <= staged.max_abs_u[joint]
-    assert ours.final_error < 1e-3
     assert ours.momentum_drift < 1e-9
     assert staged.final_error < 1e-3
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import resource
 import subprocess
 import sys
 import time
@@ -309,30 +310,39 @@ def _exported_problem(tmp_path: Path, **changes) -> Path:
     return write(tmp_path, data)
 
 
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children: unlike wall time, it does
+    not grow when the machine is shared."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _cli(*args: str) -> tuple[subprocess.CompletedProcess, float]:
+    """The CLI's result and its CPU seconds."""
     exe = Path(sys.executable).with_name("planner")
-    start = time.perf_counter()
+    start = _children_cpu()
     proc = subprocess.run([str(exe), *args], capture_output=True, text=True)
-    return proc, time.perf_counter() - start
+    return proc, _children_cpu() - start
 
 
 def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
     """`planner validate` on a boundary state outside the URDF's ±2.5 rad limit of joint3 (or its
     6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 1 s
-    spent beyond importing the planner (measured against `python -c "import planner.cli"`). The
+    of CPU spent beyond importing the planner (measured against `python -c "import planner.cli"`;
+    CPU rather than wall time, which a shared machine stretches: 1.8 s wall at load 9). The
     ±pi joint is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the
     problem file's `position_limits: none` lifts joint3's limit."""
     final = {"q": [0, 0, 3.0]}
-    proc, wall = _cli("validate", str(_exported_problem(tmp_path, final=final)))
-    start = time.perf_counter()
+    proc, cpu = _cli("validate", str(_exported_problem(tmp_path, final=final)))
+    start = _children_cpu()
     subprocess.run([sys.executable, "-c", "import planner.cli"], check=True)
-    imports = time.perf_counter() - start
+    imports = _children_cpu() - start
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert (
         "field 'task.final.q.joint3': 3 rad is outside the position_limits of joint 'joint3' [-2.5, 2.5] rad"
         in proc.stderr
     ), proc.stderr
-    assert wall - imports < 1.0, (wall, imports)
+    assert cpu - imports < 1.0, (cpu, imports)
     proc, _ = _cli("validate", str(_exported_problem(tmp_path, final={"q": [0, 0, 0], "v": [0, 0, 7]})))
     assert (
         proc.returncode == 2

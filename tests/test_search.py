@@ -219,3 +219,30 @@ def test_a_script_without_a_main_guard_can_plan_in_worker_processes(tmp_path):
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "screened 2 workers 2" in run.stdout
+
+
+def test_the_rewinding_search_runs_once_per_inputs_in_a_process():
+    """The rewinding search (book 3.2's mu sweep, about 20 s of CPU) does not depend on the
+    transcription: a second plan of the same problem on another mesh reuses it (same mu, t_d and
+    guess, to the bit), and a change of its inputs (here mu_max) runs it again."""
+    from planner.guesses import rewinding as rw
+
+    p = Problem.from_yaml("problems/book_3_2_rewinding_acrobot.yaml")
+    p.initial_guess.rewinding.mu_step = 2e-4  # 10 grid points: a fast sweep, the same code
+    task = build_ocp(p, load_robot(p))
+    said: list[str] = []
+    first = rw.provide(GuessRequest(p, task, said.append))
+    q = p.model_copy(deep=True)
+    q.transcription.intervals = 37
+    second = rw.provide(GuessRequest(q, build_ocp(q, load_robot(q)), said.append))
+    assert any("reused" in line for line in said), said
+    a, b = first.record["rewinding"], second.record["rewinding"]
+    assert a is b and a.mu == b.mu and a.t_d == b.t_d
+    np.testing.assert_array_equal(
+        first.guesses[0].state(np.linspace(0, a.t_d, 7)), second.guesses[0].state(np.linspace(0, a.t_d, 7))
+    )
+    r = p.model_copy(deep=True)
+    r.initial_guess.rewinding.mu_max = 0.0028
+    said.clear()
+    third = rw.provide(GuessRequest(r, build_ocp(r, load_robot(r)), said.append))
+    assert not any("reused" in line for line in said) and third.record["rewinding"] is not a

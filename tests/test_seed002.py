@@ -49,6 +49,11 @@ def link3_angle(robot, q: np.ndarray) -> np.ndarray:
     return np.unwrap(angles)
 
 
+def seed_effort(plan) -> float:
+    """int u^T u dt of the seed's actuated torques [N^2 m^2 s] (trapezoid over its samples)."""
+    return float(np.trapezoid(np.sum(plan.tau[:, :2] ** 2, axis=1), plan.t))
+
+
 def passive_joint_position(robot, q: np.ndarray) -> np.ndarray:
     return robot.frame_placement_numeric(q, "joint3")[0][:2]
 
@@ -174,10 +179,14 @@ def test_seed_plan_accelerations_jump_at_both_ends(seed_plan):
 
 def test_seed_plan_spins_through_a_near_singularity(seed_plan):
     """On the way |xi| drops to 0.0141 m/s^2 (xi = 0 is the singularity): the link whips at up
-    to 3.14 rad/s and joint 1 needs 28.1 N m (to 1e-3 relative)."""
+    to 3.14 rad/s and joint 1 needs 28.1 N m (to 1e-3 relative); joint 2 peaks at 10.2 N m and the
+    effort int u^T u dt (trapezoid over the plan's samples) is 414 N^2 m^2 s (the README's
+    figures, to the digits printed: 0.05 N m and 0.5)."""
     assert np.min(np.abs(seed_plan.link.xi)) == pytest.approx(0.0140633, rel=1e-3)
     assert np.max(np.abs(seed_plan.link.dtheta)) == pytest.approx(3.140, rel=1e-3)
     assert np.max(np.abs(seed_plan.tau[:, 0])) == pytest.approx(28.087, rel=1e-3)
+    assert np.max(np.abs(seed_plan.tau[:, 1])) == pytest.approx(10.2, abs=0.05)
+    assert seed_effort(seed_plan) == pytest.approx(414, abs=0.5)
 
 
 @pytest.mark.parametrize("xi", [-1.0, -0.5, -0.2, -0.1, -0.05, 0.05, 0.1, 0.2])
@@ -232,9 +241,11 @@ def test_optimal_reorientation_turns_link3_by_minus_90_degrees_without_a_spin(ro
 @pytest.mark.slow
 def test_optimal_reorientation_needs_a_seventieth_of_the_flatness_torque(optimal, seed_plan):
     """Minimum effort int u^2 dt = 0.3844 N^2 m^2 s (1e-3 relative), peak |u| = 0.367 N m
-    (joint 2), against 28.1 N m and 414 N^2 m^2 s for the seed's +270 deg spin."""
+    (joint 2), against 28.1 N m and 414 N^2 m^2 s for the seed's +270 deg spin: the README's
+    effort ratio 9e-4 (to the one digit printed: 5e-5)."""
     s = optimal.summary()
     assert s["cost"] == pytest.approx(0.38435, rel=1e-3)
+    assert s["cost"] / seed_effort(seed_plan) == pytest.approx(9e-4, abs=5e-5)
     peak = max(s["max_abs_u"].values())
     assert peak == pytest.approx(0.367, rel=1e-2)
     assert 70 * peak < np.max(np.abs(seed_plan.tau[:, :2]))

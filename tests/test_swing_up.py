@@ -69,22 +69,32 @@ def test_book_3_2_global_mu_search(book_3_2):
 
 def test_book_3_2_time_optimal_beats_the_book_and_the_rewinding(book_3_2):
     """Under the rewinding trajectory's own torque bound, the time-optimal swing-up from rest to
-    rest is strictly shorter than the book's 4.0 s and than our t_d; the summary reports both
-    ratios; the solution verifies (passive residual < 1e-6 N m, bounds to 1e-6)."""
+    rest is strictly shorter than the book's 4.0 s and than our t_d: T* = 0.9526 s (README, to
+    the 4 decimals printed); the summary's ratios equal the README's 0.238 (vs the book's 4.0 s)
+    and 0.424 (vs our t_d = 2.247 s), to the 3 decimals printed; the plan is bang-bang at that
+    bound (its peak equals the rewinding's peak to 1e-6 relative: a plan that left torque unused
+    would fail); the solution verifies (passive residual < 1e-6 N m, bounds to 1e-6)."""
     s = book_3_2.summary()
     assert book_3_2.solved, book_3_2.reason
     T, t_d = s["final_time"], s["rewinding"]["t_d"]
     assert T < 4.0 and T < t_d
-    assert s["comparison"]["final_time_over_book_t_d"] == pytest.approx(T / 4.0)
-    assert s["comparison"]["final_time_over_rewinding_t_d"] == pytest.approx(T / t_d)
-    assert s["max_abs_u"]["joint2"] <= s["rewinding"]["max_abs_u"][0] + 1e-6
+    assert T == pytest.approx(0.9526, abs=5e-5)  # README
+    assert s["comparison"]["final_time_over_book_t_d"] == pytest.approx(0.238, abs=5e-4)  # README
+    assert s["comparison"]["final_time_over_rewinding_t_d"] == pytest.approx(0.424, abs=5e-4)  # README
+    assert s["max_abs_u"]["joint2"] == pytest.approx(s["rewinding"]["max_abs_u"][0], rel=1e-6)
     assert s["max_passive_residual"] < 1e-6 and s["max_bound_violation"] < 1e-6
+
+
+# README, Results: Spong's T* at N = 40 / 100 / 200 (no refinement), to the 4 decimals printed
+T_BY_N = {"spong_acrobot_min_time": (2.7420, 2.7425, 2.7421)}
 
 
 @pytest.mark.parametrize("name", ["spong_acrobot_min_time", "book_3_2_rewinding_acrobot"])
 def test_minimal_time_does_not_depend_on_N(name):
     """A local minimum is a defect: for N = 40, 100 and 200 intervals (no mesh refinement) the
-    minimal time agrees within 1 %."""
+    minimal time agrees within 1 %. For Spong's Acrobot the README prints each T* (2.7420 /
+    2.7425 / 2.7421 s, asserted to 5e-5 s) and the N-spread max/min - 1 = 0.02 % (asserted to
+    the one digit printed: in [0.015, 0.025) %)."""
     times = []
     for N in (40, 100, 200):
         p = problem(name)
@@ -94,6 +104,9 @@ def test_minimal_time_does_not_depend_on_N(name):
         assert result.solution.success, (N, result.solution.result.status)
         times.append(result.solution.T)
     assert max(times) / min(times) - 1 < 0.01, times
+    if name in T_BY_N:
+        np.testing.assert_allclose(times, T_BY_N[name], atol=5e-5, err_msg=str(times))
+        assert 1.5e-4 <= max(times) / min(times) - 1 < 2.5e-4, times
 
 
 # solved and verified by their own tests (with more checks): tests/test_planar.py plans the
@@ -102,10 +115,25 @@ SOLVED_ELSEWHERE = {"book_4_2_planar_acrobot", "book_4_3_planar_paa", "nmpc_spon
 SHIPPED = sorted(p.stem for p in (ROOT / "problems").glob("*.yaml") if p.stem not in SOLVED_ELSEWHERE)
 
 
+# README, Results: the figures of each shipped problem's summary.json, (value, tolerance) at the
+# precision printed. Seed 003's interval count after refinement is not asserted (nor printed any more):
+# it follows the refinement's settings and changed with the code (972 when the README row was
+# written, at d085ee1; 1211 now), so it is not a result of the problem.
+PUBLISHED = {
+    "spong_acrobot_min_time": {"final_time": (2.74199, 5e-6)},
+    "book_3_2_rewinding_acrobot": {"final_time": (0.9526, 5e-5)},
+    "book_3_1_pendubot_swing_up": {"final_time": (5.587, 5e-4)},
+    "seed003_rest_to_rest": {"cost": (9.72, 5e-3)},
+    "book_4_4_planar_pa3": {"final_time": (2.364, 5e-4)},
+    "seed002_reorientation": {"cost": (0.384, 5e-4)},
+}
+
+
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     """planner solve exits 0; passive-joint residual < 1e-6 N m on the dense resampling and
-    bounds respected to 1e-6; CSV, MCAP, summary and plots written."""
+    bounds respected to 1e-6; CSV, MCAP, summary and plots written; the README's T* or cost of
+    the problem (PUBLISHED) to the precision printed."""
     out = tmp_path / name
     code = main(["solve", str(ROOT / "problems" / f"{name}.yaml"), "--out", str(out), "--quiet"])
     capsys.readouterr()
@@ -114,5 +142,7 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     assert summary["status"] == "solved"
     assert summary["max_passive_residual"] < 1e-6
     assert summary["max_bound_violation"] < 1e-6
+    for key, (value, tolerance) in PUBLISHED.get(name, {}).items():
+        assert summary[key] == pytest.approx(value, abs=tolerance), (key, summary[key])
     for f in ("trajectory.csv", "trajectory.mcap", "angles.png", "torques.png", "strobe.png"):
         assert (out / f).is_file()

@@ -9,11 +9,12 @@ least 100 random starts on a Hermite-Simpson transcription written apart from th
 (``benchmarks/zoo_reference.py``, results with their seed in ``benchmarks/zoo_reference.json``).
 
 The claim: the planner's cost (T + W int u^2, the problem's own objective) is at most 1.005 x the
-reference's, and the plan passes the pipeline's verification and the independent check
-(``planner.check``: the passive residual on its own splines, boundary states, limits; its
-re-simulation and kinematics items are left out, see the test). A cost well below the reference means the reference
-missed the global optimum (several are marked unreliable); the test prints it so the reference
-can be rerun, and does not fail on it.
+reference's, and the plan passes the pipeline's verification and every item of the independent
+check (``planner.check``: the passive residual on its own splines, q against the integral of v,
+the open-loop re-simulation over the horizon and in windows, boundary states, limits; the
+kinematics and re-simulation tolerances derived from each file and robot, issue 12). A cost well
+below the reference means the reference missed the global optimum (several are marked
+unreliable); the test prints it so the reference can be rerun, and does not fail on it.
 """
 
 from __future__ import annotations
@@ -58,7 +59,12 @@ def test_the_zoo_has_the_robots_the_issue_asks_for():
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=MISSED[n])) if n in MISSED else n
+        # each robot its own xdist group: the plans spread over the workers (tests/conftest.py)
+        pytest.param(
+            n,
+            marks=[pytest.mark.xdist_group(f"zoo-{n}")]
+            + ([pytest.mark.xfail(strict=True, reason=MISSED[n])] if n in MISSED else []),
+        )
         for n in ROBOTS
     ],
 )
@@ -73,20 +79,12 @@ def test_the_default_pipeline_reaches_the_reference_optimum(name):
         f"{name}: T = {result.solution.T:.5f} s (reference {reference['T_star_s']:.5f}), cost ratio {ratio:.5f}"
     )
     assert ratio <= 1.005, (name, result.solution.T, reference["T_star_s"], ratio)
-    # The residual, boundary and limit items only: the check's fixed tolerances of the open-loop
-    # re-simulation (1e-2 relative) and of the kinematics (1e-5 rad) were set on two shipped plans and
-    # do not hold for these fast, unstable swing-ups sampled at 1 ms (measured up to 114x and 2.5x on
-    # the 0.2 m robots); issue 12 has to scale them with the robot.
-    report = check(result.trajectory, problem, robot=result.robot, simulate=False)
-    checked = {
-        "passive residual",
-        "initial state",
-        "final state",
-        "torque limits",
-        "velocity limits",
-        "position limits",
-    }
+    # Every item, the re-simulation included (its tolerances follow from the file's sampling and
+    # the plant's growth, the window from the robot's period: issue 12); the re-simulation costs
+    # about 2-12 s a robot here (six plant copies through 900-5600 samples). The simulation items
+    # and the kinematics must be there, and hold.
+    report = check(result.trajectory, problem, robot=result.robot)
     items = {item.name: item for item in report.items}
-    assert checked <= set(items), set(items)
-    failing = [f"{n}: {items[n].figure:.3e} > {items[n].tolerance:.1e}" for n in checked if not items[n].ok]
-    assert not failing, failing
+    needed = {"kinematics", "passive residual", "simulation max", "simulation final", "simulation window"}
+    assert needed <= set(items), set(items)
+    assert report.ok, (name, report.failure_lines())

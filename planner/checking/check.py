@@ -31,8 +31,11 @@ from .samples import FileSamples, read_samples, samples_of_trajectory
 class Tolerances:
     """The tolerances of :func:`check`, in one place (SI units).
 
-    Measured on the shipped plans (1 ms samples, as ``planner solve`` writes them) before they
-    were chosen; the figures are in the field docstrings.
+    The kinematics and re-simulation tolerances are not numbers but rules: each follows from the
+    file (its sample spacing, accelerations and torques) and the robot (its time scale, its
+    growth rate along the file), so that one rule holds from a 0.2 m / 0.3 kg arm to a 2 m / 20 kg
+    one. The factors below were measured on the shipped plans and the zoo's fast robots (1 ms
+    samples, as ``planner solve`` writes them); the figures are in the field docstrings.
     """
 
     passive_residual: float = 2e-2
@@ -43,30 +46,84 @@ class Tolerances:
     switch, where the sampled v has a kink the spline smooths). Scaled with the robot's torques:
     the tolerance applied is this x max(1, largest finite effort limit / 10 N m) (a 588 N m arm
     measured 0.37 N m, 6e-4 of its limit)."""
-    kinematics: float = 1e-5
-    """max |q(t_i) - q(t_0) - int_{t_0}^{t_i} v dt| with v the cubic spline of the sampled v [rad]:
-    do q and v agree, on the file's own time column? Measured below 1e-7 rad on the shipped plans;
-    stretching the time column by 0.1 % gives about 1e-3 rad."""
-    simulation: float = 1e-2
-    """max over the horizon of |x_sim - x_file| / scale, componentwise (scale 1 + max |q| for
-    angles, 1 + max |v| for velocities), for the re-simulation of the file's torques (linear
-    between samples), open loop from the file's initial state with DOP853 (rtol = atol =
-    1e-10). The swing-up is unstable: a difference grows like exp(lambda t), and a file sampled
-    every 1 ms places the plan's torque switches only to within a sample, so the figure is
-    not small even for a good plan. Measured: 3.1e-3 on the shipped Spong swing-up (2.74 s,
-    bang-bang at 8 N m; 2.4e-2 if the samples are held instead), 1.9e-4 on book 4.2. The
-    tolerance leaves a factor 3 over the Spong figure; it catches gross errors (wrong robot,
-    wrong torques, a shifted time column), and ``simulation window`` catches local ones."""
-    final_simulation: float = 1e-2
-    """the same relative deviation at the final time (3.1e-3 Spong, 3.7e-6 book 4.2) [-]."""
-    window: float = 0.05
-    """restart period of ``simulation window`` [s]."""
-    simulation_window: float = 5e-4
-    """the same relative deviation, restarting the simulation from the file's state every
-    ``window`` seconds, so that the instability's growth is bounded by exp(lambda window) and
-    a local error is not hidden by (or blamed on) the horizon's length. Measured 1.4e-4 (Spong)
-    and 1.9e-4 (book 4.2), both at a torque switch; one torque sample of either plan flipped
-    in sign (|u| at its limit, 1 ms) gives 7.4e-4 to 8.7e-4 [-]."""
+    kinematics_factor: float = 1.0
+    """``kinematics`` compares q(t_i) - q(t_0) with int_{t_0}^{t_i} v dt, v the not-a-knot cubic
+    spline of the sampled v [rad]. Its error in a good file is the quadrature error of the sampled
+    velocity, which grows with the sample spacing h and the accelerations (kinks in v where the
+    torque switches). The rule estimates it by a second, coarser quadrature: the tolerance is this
+    factor x max_i |cubic(t_i) - trapezoid(t_i)| (cumulative, over joints) plus
+    ``kinematics_floor``. The trapezoid's error is about h^2/12 |a(t_i) - a(t_0)| (Euler-Maclaurin,
+    plus O(h^2 |jump a|) at kinks); the cubic's is smaller, so the difference bounds it. Measured
+    drift / estimate: 0.04 on book 4.2 (6.7e-7 rad of 1.6e-5), 0.01 on Spong (1.6e-7 of 1.6e-5),
+    0.45 on book 3.1 (1.8e-6 of 4.0e-6, the largest), 0.20 book 3.2, 0.27 book 4.4, 0.06 seed 003;
+    on the zoo 0.09 acrobot_tiny (8.4e-6 of 9.6e-5), 0.12 acrobot_tiny_strong (2.5e-5 of 2.0e-4:
+    2.5x the former fixed 1e-5 rad), 0.18 pendubot_tiny, 0.12 acrobot_large_strong, 0.30 on an
+    exact file of acrobot_tiny (2.7e-5 of 9.1e-5). Stretching the time column by 0.1 % gives
+    1.4e-2 rad on book 4.2 (900x the tolerance) and 1.8e-3 on the exact file (20x)."""
+    kinematics_floor: float = 1e-9
+    """absolute part of the kinematics tolerance, x (1 + max |q|) [rad]: rounding, for a file
+    whose v is linear (where both quadratures are exact)."""
+    simulation_factor: float = 2.0
+    """The file's actuated torques (linear between samples) are applied open loop from the file's
+    initial state to the numeric plant with DOP853 (rtol = atol = 1e-10); the deviation from the
+    file's states is taken relative to the state's scale (1 + max |q| for angles, 1 + max |v|
+    for velocities), componentwise. A good file cannot make it zero: its samples place each of
+    the plan's torque switches only to within one sample (a jump of 2 u_max misplaced by up to
+    h/2 either way, an impulse error of up to u_max h), and the swing-up is unstable, so the
+    error grows like exp(lambda t). The rule measures what the file's own sampling allows on this
+    plant: the same re-simulation with every torque sample delayed by half a sample (u_i ->
+    (u_{i-1} + u_i) / 2, an impulse error of exactly u_max h at each switch, propagated by the
+    plant's own growth along the file) is the *sensitivity* S; the windowed item's tolerance is
+    this factor x S (S reported in its ``where``; see ``simulation_floor``) plus
+    ``simulation_absolute``. Within a window a good file's one switch errs by at most the delay's
+    impulse, so the deviation is about S at most, and 2 leaves a factor 2 (``horizon_factor`` for
+    the horizon items). Measured deviation / S in the worst window: book 4.2 0.59, Spong 0.38,
+    book 3.1 Pendubot 0.85, book 3.2 0.47, seed 003 0.84, book 4.4 0.91, book 4.3 0.59, seed 002
+    1.24, NMPC PAA reference 1.06, zoo acrobot_tiny 0.94, acrobot_tiny_strong 0.85, pendubot_tiny
+    0.94, acrobot_large_strong 0.92, pendubot_heavy_base 0.86, acrobot_spong_weak 1.49 (the
+    largest), acrobot_damped 1.18, pendubot_large_strong 0.65; an exact file of acrobot_tiny 0.80.
+    One torque sample flipped in sign at its limit gives 4.0 on book 4.2 (t = 0.6 s) and 3.9 on
+    the exact file (tests/test_check.py). Where S over the horizon is itself O(1) (the 0.2 m
+    arms, book 3.1's 5.6 s Pendubot: 1.0 to 2.9) the open loop over the horizon cannot tell a good
+    file from a bad one, and a note says so (S > 0.1); the windowed item still can. The former
+    fixed tolerances (1e-2 over the horizon, 5e-4 in 50 ms windows) failed the shipped book 3.1
+    plan too (2.06 and 1.6e-3)."""
+    horizon_factor: float = 3.0
+    """``simulation max`` / ``simulation final``: over the horizon many switches add, each with the
+    sign of its own error, and a uniform delay is nearly a shift of the whole motion in time, to
+    which the plant is neutral: it underestimated the deviation of good files by up to 4.9x
+    (acrobot_spong_weak, 5.6 s). So over the horizon S is the deviation of a twin whose torque is
+    shifted by half a sample on every interval with the sign that pushes it further from the
+    nominal re-simulation (``_resimulate``'s ``adverse``: a greedy worst case), and the tolerance
+    is this x S (the largest S; at the end S there, at least ``simulation_floor`` x the largest)
+    + ``simulation_absolute``. Measured deviation / S: acrobot_spong_weak 1.59 (the largest),
+    pendubot_tiny 1.14, book 3.2 0.76, acrobot_tiny 0.73, book 3.1 0.72, NMPC PAA 0.61, the others
+    0.01 to 0.46, the exact acrobot_tiny file 0.42; 3 leaves a factor 1.9. A flipped sample is
+    not seen here on the unstable arms (the exact file's: 0.36x), only in the windows."""
+    simulation_floor: float = 1e-3
+    """``simulation window`` restarts the re-simulation (and its delayed twin) from the file's
+    state at the start of every window, in two sets staggered by half a window, so that the
+    instability's growth is bounded and a local error is neither hidden by the horizon's length
+    nor blamed on it; each window's tolerance is ``simulation_factor`` x (its own S + this x the
+    largest S of any window) + ``simulation_absolute``. A window inside a saturated arc has S
+    about 0 (a constant torque delayed is the same torque), so a flipped sample there stands out
+    against the floor; the floor admits the plan's own transcription error, which the file cannot
+    show (measured worst window ratios above with it)."""
+    simulation_absolute: float = 1e-9
+    """absolute part of every simulation tolerance [-]: the integrator's 1e-10 tolerances."""
+    window_fraction: float = 0.02
+    """restart period of ``simulation window``: this x the robot's slowest small-oscillation period
+    P about the file's initial configuration (omega^2 = |eig(M^-1 dtau_g/dq)|, as
+    ``planner.guesses.scales`` computes it; |.| so that an unstable start gives its e-folding
+    time), so that a growth rate of about 2 pi / P multiplies an error by at most
+    exp(2 pi x 0.02) = 1.13 over a window. Spong: P = 2.81 s, window 56 ms; zoo acrobot_tiny:
+    P = 1.05 s, 21 ms. Without a restoring force (a horizontal arm) nothing grows at a rate set
+    by gravity, and the window is ``window_horizon`` x T instead. At least ``window_samples``
+    sample intervals."""
+    window_horizon: float = 0.025
+    """the window as a fraction of the horizon when nothing restores the arm (book 4.2: 50 ms)."""
+    window_samples: int = 10
+    """the least number of sample intervals in a window."""
     boundary: float = 1e-6
     """fixed initial and final q and v of the problem (modulo 2 pi where ``wrap: true``), and
     their bounds [rad, rad/s]: the planner's NLP meets them to its tolerance (~1e-8)."""
@@ -180,7 +237,8 @@ def check(
     they were chosen):
 
     - ``horizon``: t_0 = 0, and T = t_N - t_0 equals the problem's fixed T or lies in [min, max].
-    - ``kinematics``: the sampled q equals the integral of the cubic spline of the sampled v.
+    - ``kinematics``: the sampled q equals the integral of the cubic spline of the sampled v, to
+      the quadrature error estimated from the file (``Tolerances.kinematics_factor``).
     - ``passive residual``: ``pin.rnea(q, v, a)`` minus the passive forces on the passive joints,
       at every sample and midway between samples: q from the cubic Hermite spline of (q, v), v
       from a not-a-knot cubic spline of the sampled v, a its derivative.
@@ -189,10 +247,13 @@ def check(
       period with ``hold="zoh"``) applied open loop from the file's initial state to the numeric
       plant (``pin.aba`` with the passive forces) with ``solve_ivp(DOP853, rtol=atol=1e-10)``,
       sample interval by sample interval; the deviation from the file's states, relative to the
-      state's scale, over the horizon, at its end, and restarting every ``window`` seconds.
-      Linear is the default although the planner's torques are piecewise constant: the file
-      samples them every 1 ms, off the mesh, and a linear ramp places each switch mid-sample
-      (measured 8x smaller deviation on the Spong swing-up than holding).
+      state's scale, over the horizon, at its end, and restarting every window (a fraction of the
+      robot's slowest period). Each tolerance is a factor over the same re-simulation's
+      sensitivity to the torque samples shifted by half a sample (delayed in the windows, signed
+      adversely over the horizon: ``Tolerances.simulation_factor``, ``horizon_factor``), which the
+      item's ``where`` reports. Linear is the default although the planner's torques are
+      piecewise constant: the file samples them every 1 ms, off the mesh, and a linear ramp places
+      each switch mid-sample (measured 8x smaller deviation on the Spong swing-up than holding).
     - ``initial state`` / ``final state``: the problem's fixed entries (modulo 2 pi with
       ``wrap: true``) and bounded entries.
     - ``end effector``: the final frame position against ``task.final.end_effector``.
@@ -206,8 +267,8 @@ def check(
         robot: the problem's robot (default: loaded from the problem).
         column_map: canonical -> file column names (see :mod:`planner.checking.samples`).
         hold: ``"zoh"`` or ``"linear"``: how the torques act between samples.
-        simulate: re-simulate (about 1-2 s per 1000 samples); without it the three simulation
-            items are left out and a note says so.
+        simulate: re-simulate (six copies of the plant integrated together, about 2-5 s per 1000
+            samples); without it the three simulation items are left out and a note says so.
 
     Raises:
         InputError: a missing file or column, joints that do not match the problem's robot, a
@@ -234,7 +295,7 @@ def check(
     items.append(_horizon(s, problem, tol.horizon))
     q_spline = CubicHermiteSpline(s.t, s.q, s.v, axis=0)
     v_spline = CubicSpline(s.t, s.v, axis=0)
-    items.append(_kinematics(s, v_spline, tol.kinematics))
+    items.append(_kinematics(s, v_spline, tol))
     mid = 0.5 * (s.t[:-1] + s.t[1:])
     t_all = np.concatenate([s.t, mid])
     q_all, v_all, a_all = q_spline(t_all), v_spline(t_all), v_spline(t_all, 1)
@@ -246,7 +307,9 @@ def check(
     else:
         notes.append("passive residual: the robot has no passive joint")
     if simulate:
-        items += _simulation(robot, s, hold, tol)
+        simulated, more = _simulation(robot, s, hold, tol)
+        items += simulated
+        notes += more
     else:
         notes.append("simulation: not run (simulate=False)")
     initial, final = boundary_entries(problem, joints)
@@ -282,11 +345,20 @@ def _horizon(s: FileSamples, problem: Problem, tol: float) -> CheckItem:
     )
 
 
-def _kinematics(s: FileSamples, v_spline: CubicSpline, tol: float) -> CheckItem:
+def _kinematics(s: FileSamples, v_spline: CubicSpline, tol: Tolerances) -> CheckItem:
     integral = v_spline.antiderivative()
-    drift = np.abs(s.q - s.q[0] - (integral(s.t) - integral(s.t[0])))
+    cubic = integral(s.t) - integral(s.t[0])
+    drift = np.abs(s.q - s.q[0] - cubic)
+    steps = 0.5 * (s.v[1:] + s.v[:-1]) * np.diff(s.t)[:, None]
+    trapezoid = np.vstack([np.zeros((1, s.v.shape[1])), np.cumsum(steps, axis=0)])
+    estimate = float(np.max(np.abs(cubic - trapezoid)))
+    limit = tol.kinematics_factor * estimate + tol.kinematics_floor * (1.0 + float(np.max(np.abs(s.q))))
     i, j = np.unravel_index(int(np.argmax(drift)), drift.shape)
-    return CheckItem("kinematics", float(drift[i, j]), tol, "rad", f"t = {s.t[i]:.6g} s, joint {j + 1}")
+    where = (
+        f"t = {s.t[i]:.6g} s, joint {j + 1} (tolerance {tol.kinematics_factor:g} x the quadrature "
+        f"error estimate max|cubic - trapezoid| = {estimate:.2e} rad)"
+    )
+    return CheckItem("kinematics", float(drift[i, j]), limit, "rad", where)
 
 
 def _passive_residual(robot: Robot, t, q, v, a, tol: float) -> CheckItem:
@@ -302,73 +374,197 @@ def _passive_residual(robot: Robot, t, q, v, a, tol: float) -> CheckItem:
     return CheckItem("passive residual", worst, tol, "N m", where)
 
 
-def _control(s: FileSamples, hold: str):
-    """u(i, t) on the sample interval i: linear between its ends, or its first sample held."""
-    if hold == "linear":
-        return lambda i, t: s.u[i] + (s.u[i + 1] - s.u[i]) * ((t - s.t[i]) / (s.t[i + 1] - s.t[i]))
-    return lambda i, t: s.u[i]
+def _period(robot: Robot, q0: np.ndarray) -> float | None:
+    """The slowest small-oscillation period about ``q0`` [s]: omega^2 = |eig(M^-1 K)| with the
+    stiffness K = d tau_static / dq by central differences (``planner.guesses.scales`` computes
+    the same about the task's initial guess; the checking room may not import it). The absolute
+    value makes an unstable equilibrium's e-folding rate a time scale too; None when nothing
+    restores or repels the arm (a horizontal plane)."""
+    h = 1e-6
+    K = np.empty((robot.nv, robot.nv))
+    for j in range(robot.nv):
+        dq = np.zeros(robot.nv)
+        dq[j] = h
+        K[:, j] = (robot.static_torque_numeric(q0 + dq) - robot.static_torque_numeric(q0 - dq)) / (2 * h)
+    M = robot.mass_matrix_numeric(q0)
+    w2 = np.abs(np.linalg.eigvals(np.linalg.solve(M, 0.5 * (K + K.T))).real)
+    w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(w2, initial=0.0)))]
+    return None if len(w2) == 0 else float(2 * np.pi / np.sqrt(w2.min()))
 
 
-def _resimulate(robot: Robot, s: FileSamples, hold: str, window: float, offset: float = 0.0) -> np.ndarray:
-    """States at the samples of the open-loop re-simulation, restarted from the file's state at
-    the first sample at or after ``offset + k window`` (window inf: never); rows NaN after a
-    failed integration. One ``solve_ivp`` call per sample interval: the torques have a kink
-    (linear) or a jump (held) at every sample, which DOP853 must not step across (one call over
-    a bang-bang stretch was measured 4x slower, its steps rejected at every kink)."""
-    n = robot.nv
-    control = _control(s, hold)
-    x_file = np.hstack([s.q, s.v])
-    sim = np.full_like(x_file, np.nan)
-    restarts = {0}
+def _window(robot: Robot, s: FileSamples, tol: Tolerances) -> tuple[float, str]:
+    """The restart period of ``simulation window`` [s] and how it was chosen."""
+    period = _period(robot, s.q[0])
+    if period is None:
+        window, why = tol.window_horizon * float(s.t[-1] - s.t[0]), f"{tol.window_horizon:g} x T"
+    else:
+        window, why = tol.window_fraction * period, f"{tol.window_fraction:g} x period {period:.3g} s"
+    least = tol.window_samples * float(np.max(np.diff(s.t)))
+    if window < least:
+        window, why = least, f"{tol.window_samples} samples"
+    return window, why
+
+
+def _delayed(u: np.ndarray) -> np.ndarray:
+    """The torque samples delayed by half a sample: u_i -> (u_{i-1} + u_i) / 2 (u_0 kept)."""
+    return np.vstack([u[:1], 0.5 * (u[:-1] + u[1:])])
+
+
+def _restarts(s: FileSamples, window: float, offset: float) -> np.ndarray:
+    """Sample indices where a windowed re-simulation restarts from the file's state: the first
+    sample at or after ``t_0 + offset + k window`` (0 always; window inf: never else)."""
+    marks = [0]
     if np.isfinite(window):
-        marks = s.t[0] + offset + window * np.arange(int((s.t[-1] - s.t[0]) / window) + 2)
-        restarts |= set(np.searchsorted(s.t, marks - 1e-12).tolist())
-    bounds = list(range(len(s.t)))
+        at = s.t[0] + offset + window * np.arange(int((s.t[-1] - s.t[0]) / window) + 2)
+        marks += np.searchsorted(s.t, at - 1e-12).tolist()
+    return np.unique(np.clip(marks, 0, len(s.t) - 1))
 
-    x = x_file[0].copy()
-    sim[0] = x
-    for i, j in zip(bounds[:-1], bounds[1:], strict=True):
-        if i in restarts:
-            x = x_file[i].copy()
 
-        def f(t, y, i=i):
-            return np.concatenate([y[n:], robot.forward_dynamics_numeric(y[:n], y[n:], control(i, t))])
+def _resimulate(
+    robot: Robot,
+    s: FileSamples,
+    hold: str,
+    runs: list[tuple[np.ndarray, np.ndarray]],
+    adverse: dict[int, int] | None = None,
+    shift: np.ndarray | None = None,
+) -> list[np.ndarray]:
+    """States at the samples of open-loop re-simulations, one per ``(u, restarts)`` of ``runs``:
+    the torque samples ``u`` (linear between samples, or held), restarted from the file's state at
+    the sample indices ``restarts``. All runs are integrated together, as one state vector, one
+    ``solve_ivp`` call per sample interval: the torques have a kink (linear) or a jump (held) at
+    every sample, which DOP853 must not step across (one call over a bang-bang stretch was
+    measured 4x slower, its steps rejected at every kink), and one call for all runs pays the
+    call's overhead once; its first step is the whole interval (1 ms intervals take one step of
+    DOP853 at these tolerances: measured 2016 steps for 2014 intervals of book 4.2). Rows NaN
+    after a failed integration.
 
-        sol = solve_ivp(f, (s.t[i], s.t[j]), x, method="DOP853", rtol=1e-10, atol=1e-10)
-        if not sol.success:
-            sim[i:] = np.nan
+    ``adverse`` maps a run r to a reference run r0 (same torques): on each sample interval run r
+    adds the torque perturbation ``shift`` (per sample, linear between samples) with the sign
+    that pushes its velocity further from run r0's (sign of dv . M^-1 B int shift dt, +1 when
+    they agree), so that the perturbations of successive samples add up instead of cancelling."""
+    n, m = robot.nv, len(runs)
+    x_file = np.hstack([s.q, s.v])
+    sim = np.full((m, len(s.t), 2 * n), np.nan)
+    restart = np.zeros((m, len(s.t)), bool)
+    for r, (_, marks) in enumerate(runs):
+        restart[r, marks] = True
+    us = np.stack([u for u, _ in runs])  # (run, sample, actuated)
+    B, model = np.asarray(robot.B, dtype=float), robot.model
+    data = model.createData()
+    x = np.tile(x_file[0], m)
+    sim[:, 0] = x_file[0]
+    for i in range(len(s.t) - 1):
+        x = x.reshape(m, 2 * n)
+        x[restart[:, i]] = x_file[i]
+        x = x.ravel()
+        t0, t1 = float(s.t[i]), float(s.t[i + 1])
+        u0, du = us[:, i].copy(), (us[:, i + 1] - us[:, i] if hold == "linear" else 0.0 * us[:, i])
+        for r, r0 in (adverse or {}).items():
+            x2 = x.reshape(m, 2 * n)
+            push = shift[i] + (shift[i + 1] if hold == "linear" else shift[i])
+            dv = x2[r, n:] - x2[r0, n:]
+            sign = -1.0 if dv @ np.linalg.solve(robot.mass_matrix_numeric(x2[r0, :n]), B @ push) < 0 else 1.0
+            u0[r] = u0[r] + sign * shift[i]
+            if hold == "linear":
+                du[r] = du[r] + sign * (shift[i + 1] - shift[i])
+
+        def f(t, y, t0=t0, t1=t1, u0=u0, du=du):
+            y = y.reshape(m, 2 * n)
+            u = u0 + du * ((t - t0) / (t1 - t0))
+            # robot.forward_dynamics_numeric for every run: the passive forces of all runs at once
+            tau = u @ B.T + robot.passive_torque_numeric(y[:, :n], y[:, n:])
+            out = np.empty_like(y)
+            out[:, :n] = y[:, n:]
+            for r in range(m):
+                out[r, n:] = pin.aba(model, data, y[r, :n], y[r, n:], tau[r])
+            return out.ravel()
+
+        sol = solve_ivp(f, (t0, t1), x, method="DOP853", rtol=1e-10, atol=1e-10, first_step=t1 - t0)
+        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
             break
         x = sol.y[:, -1]
-        sim[j] = x
-    return sim
+        sim[:, i + 1] = x.reshape(m, 2 * n)
+    return list(sim)
 
 
-def _simulation(robot: Robot, s: FileSamples, hold: str, tol: Tolerances) -> list[CheckItem]:
+def _simulation(
+    robot: Robot, s: FileSamples, hold: str, tol: Tolerances
+) -> tuple[list[CheckItem], list[str]]:
     n = robot.nv
     x_file = np.hstack([s.q, s.v])
     scale = np.r_[np.full(n, 1.0 + np.max(np.abs(s.q))), np.full(n, 1.0 + np.max(np.abs(s.v)))]
     names = [f"q_{j}" for j in robot.joint_names] + [f"v_{j}" for j in robot.joint_names]
+    window, why = _window(robot, s, tol)
+    delayed = _delayed(s.u)
+    sets = [_restarts(s, np.inf, 0.0), _restarts(s, window, 0.0), _restarts(s, window, 0.5 * window)]
+    runs = [(u, marks) for marks in sets for u in (s.u, delayed)]
+    runs[1] = (s.u, sets[0])  # over the horizon: the adverse half-sample shifts
+    sims = _resimulate(robot, s, hold, runs, adverse={1: 0}, shift=delayed - s.u)
 
-    def deviation(window: float, offset: float = 0.0) -> np.ndarray:
-        dev = np.abs(_resimulate(robot, s, hold, window, offset) - x_file) / scale
-        return np.where(np.isfinite(dev), dev, np.inf)
+    def relative(a: np.ndarray, b: np.ndarray, failed: float = np.inf) -> np.ndarray:
+        # after a failed integration (NaN rows) a deviation is inf and a sensitivity 0, so that
+        # the item fails rather than its tolerance growing with it
+        d = np.abs(a - b) / scale
+        return np.where(np.isfinite(d), d, failed)
 
-    full = deviation(np.inf)
-    windowed = np.maximum(deviation(tol.window), deviation(tol.window, 0.5 * tol.window))
-    out = []
-    for name, dev, limit, k in (
-        ("simulation max", full, tol.simulation, None),
-        ("simulation final", full, tol.final_simulation, len(s.t) - 1),
-        ("simulation window", windowed, tol.simulation_window, None),
-    ):
-        k = int(np.argmax(np.max(dev, axis=1))) if k is None else k
-        where = f"t = {s.t[k]:.6g} s, {names[int(np.argmax(dev[k]))]}"
-        if name == "simulation max":
-            where += f" ({hold}; scale 1 + max|q|, 1 + max|v|)"
-        elif name == "simulation window":
-            where += f" (restarts every {tol.window:g} s, two staggered sets)"
-        out.append(CheckItem(name, float(np.max(dev[k])), limit, "rel", where))
-    return out
+    c, floor, absolute = tol.simulation_factor, tol.simulation_floor, tol.simulation_absolute
+    ch = tol.horizon_factor
+    rule = f"tolerance {ch:g} x S, S the deviation when the torques are shifted by half a sample adversely"
+    out, notes = [], []
+    # over the horizon and at its end
+    dev, sens = relative(sims[0], x_file), relative(sims[1], sims[0], 0.0)
+    S_max = float(np.max(sens))
+    k = int(np.argmax(np.max(dev, axis=1)))
+    out.append(
+        CheckItem(
+            "simulation max",
+            float(np.max(dev[k])),
+            ch * S_max + absolute,
+            "rel",
+            f"t = {s.t[k]:.6g} s, {names[int(np.argmax(dev[k]))]} ({hold}; scale 1 + max|q|, 1 + max|v|; "
+            f"S = {S_max:.2e}; {rule})",
+        )
+    )
+    S_end = max(float(np.max(sens[-1])), floor * S_max)
+    out.append(
+        CheckItem(
+            "simulation final",
+            float(np.max(dev[-1])),
+            ch * S_end + absolute,
+            "rel",
+            f"t = {s.t[-1]:.6g} s, {names[int(np.argmax(dev[-1]))]} (S = {S_end:.2e})",
+        )
+    )
+    if S_max > 0.1:
+        notes.append(
+            f"simulation max / final: shifting the torques by half a sample alone moves the open-loop "
+            f"re-simulation by {S_max:.2g} (the plant's growth over the horizon): those two items cannot "
+            "tell a good file from a damaged one here; 'simulation window' does"
+        )
+    # windowed: each window against its own sensitivity
+    windows = []  # (figure, S, first sample, last sample)
+    for marks, nominal, shifted in ((sets[1], sims[2], sims[3]), (sets[2], sims[4], sims[5])):
+        dev = np.max(relative(nominal, x_file), axis=1)
+        sens = np.max(relative(shifted, nominal, 0.0), axis=1)
+        ends = np.r_[marks[1:], len(s.t) - 1]
+        for a, b in zip(marks, ends, strict=True):
+            if b > a:
+                windows.append((float(np.max(dev[a + 1 : b + 1])), float(np.max(sens[a + 1 : b + 1])), a, b))
+    S_all = max(w[1] for w in windows)
+    limits = [c * (w[1] + floor * S_all) + absolute for w in windows]
+    worst = int(np.argmax([w[0] / lim for w, lim in zip(windows, limits, strict=True)]))
+    figure, S_w, a, b = windows[worst]
+    out.append(
+        CheckItem(
+            "simulation window",
+            figure,
+            limits[worst],
+            "rel",
+            f"window t = {s.t[a]:.6g}..{s.t[b]:.6g} s (restarts every {window:.3g} s = {why}, two staggered "
+            f"sets; this window's S = {S_w:.2e}, tolerance {c:g} x (S + {floor:g} x largest S {S_all:.2e}))",
+        )
+    )
+    return out, notes
 
 
 def _angle_error(value: float, target: float) -> float:

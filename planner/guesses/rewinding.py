@@ -226,12 +226,40 @@ def _rewind(robot: Robot, plant: Plant, xs: np.ndarray, us: np.ndarray, dt: floa
     return Trajectory.of_robot(robot, t, xs_up[:, :nq], xs_up[:, nq:], accelerations[::-1], us[::-1])
 
 
-def provide(request: GuessRequest) -> Provided:
-    """The rewound swing-up as the guess; with ``torque_bound`` its peak |u| bounds the OCP."""
-    spec = request.problem.initial_guess.rewinding
-    task = request.task
+_SEARCHED: dict[tuple, RewindingResult] = {}
+"""The searches of this process by their inputs (the problem's robot section and file, the two
+states, the rewinding settings), at most :data:`_KEPT`: the search is a deterministic sweep of
+~100 simulations (about 20 s of CPU on book 3.2) that does not depend on the transcription, so a
+study of the same problem on several meshes runs it once."""
+_KEPT = 4
+
+
+def _search(request: GuessRequest) -> RewindingResult:
+    spec, task, problem = request.problem.initial_guess.rewinding, request.task, request.problem
+    key = (
+        problem.robot.model_dump_json(),
+        str(problem.path),
+        np.asarray(task.xT_guess, dtype=float).tobytes(),
+        np.asarray(task.x0_guess, dtype=float).tobytes(),
+        spec.model_dump_json(),
+    )
+    if key in _SEARCHED:
+        request.log("rewinding: the search of these inputs was run before in this process; reused")
+        return _SEARCHED[key]
     request.log("rewinding: searching the friction coefficient mu ...")
     rewound = rewinding(task.robot, task.xT_guess, task.x0_guess, spec)
+    if len(_SEARCHED) >= _KEPT:
+        _SEARCHED.pop(next(iter(_SEARCHED)))
+    _SEARCHED[key] = rewound
+    return rewound
+
+
+def provide(request: GuessRequest) -> Provided:
+    """The rewound swing-up as the guess; with ``torque_bound`` its peak |u| bounds the OCP. The
+    search runs once per set of inputs in a process (:data:`_SEARCHED`)."""
+    spec = request.problem.initial_guess.rewinding
+    task = request.task
+    rewound = _search(request)
     request.log(
         f"rewinding: mu = {rewound.mu:.6g} N m s/rad, t_d = {rewound.t_d:.4g} s ({rewound.definition})"
     )

@@ -141,8 +141,8 @@ def plan(
         if problem.transcription.mesh_refinement is not None and not budget.allows("mesh refinement"):
             refine_problem.transcription.mesh_refinement = None
     planned = refine_verify(refine_problem, task, candidates.solver, candidates.best, log=say)
-    status, reason = outcome(planned)
     independent = _independent_check(planned, problem, robot, say)
+    status, reason = outcome(planned, independent)
     if budget.spent or budget.skipped:
         reason = f"{reason}; time budget of {budget.seconds:g} s spent" + (
             f" (not run: {', '.join(budget.skipped)})" if budget.skipped else ""
@@ -168,14 +168,16 @@ def plan(
     )
 
 
-def _independent_check(planned: Planned, problem: Problem, robot: Robot, say: Log) -> dict | None:
-    """The figures of :func:`planner.check` on the plan (its items without re-simulation, which
-    ``planner check`` runs on the written CSV); None when the plan has no usable trajectory."""
+def _independent_check(planned: Planned, problem: Problem, robot: Robot, say: Log) -> dict:
+    """The figures of :func:`planner.check` on the plan, as ``planner check`` computes them on the
+    written CSV (the problem's sample period), without its open-loop re-simulation (six copies of
+    the plant through every sample, 2-20 s a plan; ``planner check`` runs it on the CSV). A check
+    that cannot run (bad input it raises) is a failed check: ``{"ok": False, "error": ...}``."""
     try:
         report = check(planned.trajectory, problem, robot=robot, simulate=False)
     except PlannerError as exc:
         say(f"independent check not run: {exc}")
-        return None
+        return {"ok": False, "error": str(exc), "items": [], "notes": []}
     if not report.ok:
         say("independent check: " + "; ".join(report.failure_lines()))
     return report.as_dict()
@@ -190,18 +192,31 @@ def _perturbation(problem: Problem) -> Callable[[Guess], Guess]:
     return lambda guess: perturbed(guess, spec.relative, rng)
 
 
-def outcome(planned: Planned) -> tuple[str, str]:
-    """(status, reason) of a plan: ``solved`` only when the NLP converged and the trajectory
-    passed verification."""
+def outcome(planned: Planned, independent: dict | None = None) -> tuple[str, str]:
+    """(status, reason) of a plan: ``solved`` only when the NLP converged, the trajectory passed
+    verification, and (when given) the independent check (:func:`_independent_check`'s dict) holds
+    every item; otherwise ``failed`` naming what failed (the check's failing items, each with
+    figure, tolerance and where)."""
     solution, verification = planned.solution, planned.verification
     if not solution.success:
         return "failed", f"the NLP did not converge ({solution.result.status})"
     if not verification.ok:
+        v = verification
         return "failed", (
-            f"verification failed: passive residual {verification.max_passive_residual:.2e} N m "
-            f"(tolerance {verification.passive_tolerance:g}), bound violation {verification.max_bound_violation:.2e}, "
-            f"boundary error {verification.max_boundary_error:.2e} (tolerance {verification.bound_tolerance:g})"
+            f"verification failed: passive residual {v.max_passive_residual:.2e} N m "
+            f"(tolerance {v.passive_tolerance:g}), bound violation {v.max_bound_violation:.2e}, "
+            f"boundary error {v.max_boundary_error:.2e} (tolerance {v.bound_tolerance:g})"
         )
+    if independent is not None and not independent.get("ok", False):
+        if "error" in independent:
+            return "failed", f"independent check failed: it could not run: {independent['error']}"
+        failing = [
+            f"{i['name']} {i['figure']:.3e} {i['unit']} > {i['tolerance']:.1e}"
+            + (f" at {i['where']}" if i.get("where") else "")
+            for i in independent.get("items", [])
+            if not i["ok"]
+        ]
+        return "failed", "independent check failed: " + "; ".join(failing)
     return "solved", "converged and verified"
 
 
