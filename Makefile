@@ -32,8 +32,9 @@ demo: $(STAMP)
 
 # Tests run on every core (pytest-xdist, --dist loadgroup: a module's tests stay on one worker, so
 # its fixtures are computed once; the zoo's robots spread over the workers: tests/conftest.py).
+# The 30 slowest tests are listed at the end, so every CI log shows where the time goes.
 test: $(STAMP)
-	$(PY) -m pytest -n auto --dist loadgroup; status=$$?; \
+	$(PY) -m pytest -n auto --dist loadgroup --durations=30; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$status
 
 # The fast subset for iteration: everything but the slow reproductions.

@@ -3,8 +3,9 @@ the brute-force references of ``benchmarks/zoo_reference.json`` (``benchmarks/zo
 
 Run: ``.venv/bin/python benchmarks/zoo.py [--robots a,b] [--json out.json]``. Prints a Markdown
 table: per robot, T* ours and the reference [s], cost ours / reference, whole-pipeline wall time
-[s] (robot loading, screening, fine solve, refinement, verification), intervals after
-refinement, starts screened (converged / screened), and the status; then the medians.
+[s] (robot loading, screening, fine solve, refinement, verification) and three parts of it
+(the screening's wall time; the builds and the solves of the fine and refinement NLPs), intervals
+after refinement, starts screened (converged / screened), and the status; then the medians.
 Targets (issue 11, this 2-core machine): zoo median <= 10 s, no robot above 60 s.
 """
 
@@ -33,6 +34,7 @@ def run(name: str) -> dict:
     wall = time.perf_counter() - started
     summary = result.summary()
     counts = (summary.get("screening") or {}).get("counts", {})
+    steps = summary.get("steps", [])
     return {
         "robot": name,
         "status": result.status,
@@ -42,6 +44,11 @@ def run(name: str) -> dict:
         "intervals": summary["transcription"]["intervals"],
         "screened": counts.get("screened"),
         "converged": counts.get("converged"),
+        # where the time went: the screening's wall time (its starts in worker processes), and
+        # the NLP builds and solves of the fine mesh and the refinement rounds in this process
+        "screening_s": (summary.get("screening") or {}).get("wall_time_s", 0.0),
+        "build_s": sum(st["build_time_s"] for st in steps),
+        "solve_s": sum(st["solve_time_s"] for st in steps),
     }
 
 
@@ -66,6 +73,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"{ref['T_star_s']:.4f}",
                 f"{r['cost_ratio']:.4f}",
                 f"{r['wall_s']:.1f}",
+                f"{r['screening_s']:.1f}",
+                f"{r['build_s']:.1f}",
+                f"{r['solve_s']:.1f}",
                 str(r["intervals"]),
                 f"{r['converged']}/{r['screened']}",
                 r["status"],
@@ -82,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
             "T* reference [s]",
             "cost ours / ref",
             "wall [s]",
+            "screening [s]",
+            "NLP builds [s]",
+            "NLP solves [s]",
             "intervals",
             "starts",
             "status",
