@@ -178,6 +178,31 @@ def test_failed_solve_exits_1_and_leaves_no_trajectory(tmp_path, capsys):
     assert not list(out.glob("*.tmp"))
 
 
+def test_a_converged_plan_that_fails_verification_exits_1(tmp_path, capsys):
+    """Issue 12, item 2: the NLP converges but its plan does not hold (8 intervals, no mesh
+    refinement: the passive residual between the collocation points is far above the 1e-6 N m
+    tolerance): `planner solve` exits 1, the summary is "failed" with the verification's figures,
+    and no trajectory.csv is left. The same file refined (the default) is solved: the failure is
+    the plan's, not the input's."""
+    data = json.loads(json.dumps(TINY))
+    data["transcription"] = {"method": "radau", "degree": 3, "intervals": 8, "mesh_refinement": None}
+    path = tmp_path / "coarse.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert main(["solve", str(path), "--out", str(out), "--quiet"]) == 1
+    capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["solver_status"] == "Solve_Succeeded", summary["solver_status"]
+    assert summary["status"] == "failed" and summary["reason"].startswith("verification failed"), summary[
+        "reason"
+    ]
+    assert summary["max_passive_residual"] > 1e-6
+    assert not (out / "trajectory.csv").exists()
+    data["transcription"]["mesh_refinement"] = {"tolerance": 5e-7}
+    path.write_text(yaml.safe_dump(data))
+    assert main(["solve", str(path), "--out", str(tmp_path / "refined"), "--quiet"]) == 0
+
+
 def test_csv_and_simulation_guesses(tiny, tmp_path):
     """A CSV trajectory (here the solution itself) and a simulated PD controller both seed the
     solve; from its own solution the NLP converges at once to the same cost (to 1e-9)."""
