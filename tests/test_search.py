@@ -223,8 +223,9 @@ def test_a_script_without_a_main_guard_can_plan_in_worker_processes(tmp_path):
 
 def test_the_rewinding_search_runs_once_per_inputs_in_a_process():
     """The rewinding search (book 3.2's mu sweep, about 20 s of CPU) does not depend on the
-    transcription: a second plan of the same problem on another mesh reuses it (same mu, t_d and
-    guess, to the bit), and a change of its inputs (here mu_max) runs it again."""
+        transcription: a second plan of the same problem on another mesh reuses it (same mu, t_d and
+        guess, to the bit), and a change of its inputs (the robot's physics, here a caller's robot with
+    joint damping; the settings, here mu_max) runs it again."""
     from planner.guesses import rewinding as rw
 
     p = Problem.from_yaml("problems/book_3_2_rewinding_acrobot.yaml")
@@ -241,6 +242,11 @@ def test_the_rewinding_search_runs_once_per_inputs_in_a_process():
     np.testing.assert_array_equal(
         first.guesses[0].state(np.linspace(0, a.t_d, 7)), second.guesses[0].state(np.linspace(0, a.t_d, 7))
     )
+    # the same problem with a caller's robot of other physics (joint-2 damping): searched again
+    damped = load_robot(p).with_options(damping={"joint2": 0.01})
+    said.clear()
+    other = rw.provide(GuessRequest(p, build_ocp(p, damped), said.append))
+    assert not any("reused" in line for line in said) and other.record["rewinding"] is not a
     r = p.model_copy(deep=True)
     r.initial_guess.rewinding.mu_max = 0.0028
     said.clear()

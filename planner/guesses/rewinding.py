@@ -227,18 +227,33 @@ def _rewind(robot: Robot, plant: Plant, xs: np.ndarray, us: np.ndarray, dt: floa
 
 
 _SEARCHED: dict[tuple, RewindingResult] = {}
-"""The searches of this process by their inputs (the problem's robot section and file, the two
-states, the rewinding settings), at most :data:`_KEPT`: the search is a deterministic sweep of
-~100 simulations (about 20 s of CPU on book 3.2) that does not depend on the transcription, so a
+"""The searches of this process by their inputs (the robot's physical content, the two states,
+the rewinding settings), at most :data:`_KEPT`: the search is a deterministic sweep of ~100
+simulations (about 20 s of CPU on book 3.2) that does not depend on the transcription, so a
 study of the same problem on several meshes runs it once."""
 _KEPT = 4
 
 
+def _robot_content(robot: Robot) -> bytes:
+    """What the fall depends on: every body's inertial parameters, gravity, the joints' passive
+    parameters (armature included) and effort limits, and which joints are actuated. Content,
+    not identity: a robot loaded again is the same robot, a perturbed copy (a robustness study's)
+    is another."""
+    model = robot.model
+    parts = [model.inertias[i].toDynamicParameters() for i in range(1, model.njoints)]
+    parts += [np.asarray(model.gravity.linear), np.asarray(robot.effort_limit, dtype=float)]
+    parts += list(robot.passive_parameters().values())
+    parts.append(np.asarray(robot.actuated_v, dtype=float))
+    return (
+        np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in parts]).tobytes()
+        + repr(robot.joint_names).encode()
+    )
+
+
 def _search(request: GuessRequest) -> RewindingResult:
-    spec, task, problem = request.problem.initial_guess.rewinding, request.task, request.problem
+    spec, task = request.problem.initial_guess.rewinding, request.task
     key = (
-        problem.robot.model_dump_json(),
-        str(problem.path),
+        _robot_content(task.robot),
         np.asarray(task.xT_guess, dtype=float).tobytes(),
         np.asarray(task.x0_guess, dtype=float).tobytes(),
         spec.model_dump_json(),
