@@ -328,10 +328,14 @@ def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
     """`planner validate` on a boundary state outside the URDF's ±2.5 rad limit of joint3 (or its
     6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 1 s
     of CPU spent beyond importing the planner (measured against `python -c "import planner.cli"`;
-    CPU rather than wall time, which a shared machine stretches: 1.8 s wall at load 9). The
+    CPU rather than wall time, which a shared machine stretches: 1.8 s wall at load 9; on a warm
+    install, the bytecode compiled by a first run). The
     ±pi joint is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the
     problem file's `position_limits: none` lifts joint3's limit."""
     final = {"q": [0, 0, 3.0]}
+    # once before measuring: the first run after an install compiles the planner's and its
+    # libraries' bytecode (measured 1.55 s of CPU on a fresh clone), which is not validation
+    _cli("validate", str(_exported_problem(tmp_path, final=final)))
     proc, cpu = _cli("validate", str(_exported_problem(tmp_path, final=final)))
     start = _children_cpu()
     subprocess.run([sys.executable, "-c", "import planner.cli"], check=True)
