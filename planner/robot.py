@@ -581,6 +581,18 @@ class Robot:
         zero = np.zeros(self.nv)
         return self.inverse_dynamics_numeric(q, zero, zero) - self.passive_torque_numeric(q, zero)
 
+    def small_oscillation_eigenvalues(self, q: np.ndarray) -> np.ndarray:
+        """omega^2 [1/s^2] of the small oscillations about ``q``: the real parts of eig(M^-1 K),
+        K the symmetrized stiffness d tau_static / dq by central differences (negative where the
+        configuration is unstable: an e-folding rate squared)."""
+        h = 1e-6
+        K = np.empty((self.nv, self.nv))
+        for j in range(self.nv):
+            dq = np.zeros(self.nv)
+            dq[j] = h
+            K[:, j] = (self.static_torque_numeric(q + dq) - self.static_torque_numeric(q - dq)) / (2 * h)
+        return np.linalg.eigvals(np.linalg.solve(self.mass_matrix_numeric(q), 0.5 * (K + K.T))).real
+
     def mass_matrix_numeric(self, q: np.ndarray) -> np.ndarray:
         """Symmetric joint-space mass matrix M(q) [kg m^2], armature included."""
         M = pin.crba(self.model, self._data, q)

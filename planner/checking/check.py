@@ -375,19 +375,11 @@ def _passive_residual(robot: Robot, t, q, v, a, tol: float) -> CheckItem:
 
 
 def _period(robot: Robot, q0: np.ndarray) -> float | None:
-    """The slowest small-oscillation period about ``q0`` [s]: omega^2 = |eig(M^-1 K)| with the
-    stiffness K = d tau_static / dq by central differences (``planner.guesses.scales`` computes
-    the same about the task's initial guess; the checking room may not import it). The absolute
-    value makes an unstable equilibrium's e-folding rate a time scale too; None when nothing
-    restores or repels the arm (a horizontal plane)."""
-    h = 1e-6
-    K = np.empty((robot.nv, robot.nv))
-    for j in range(robot.nv):
-        dq = np.zeros(robot.nv)
-        dq[j] = h
-        K[:, j] = (robot.static_torque_numeric(q0 + dq) - robot.static_torque_numeric(q0 - dq)) / (2 * h)
-    M = robot.mass_matrix_numeric(q0)
-    w2 = np.abs(np.linalg.eigvals(np.linalg.solve(M, 0.5 * (K + K.T))).real)
+    """The slowest small-oscillation period about ``q0`` [s]: omega^2 = |eig(M^-1 K)|
+    (:meth:`Robot.small_oscillation_eigenvalues`, as ``planner.guesses.scales`` uses it about the
+    task's initial guess). The absolute value makes an unstable equilibrium's e-folding rate a
+    time scale too; None when nothing restores or repels the arm (a horizontal plane)."""
+    w2 = np.abs(robot.small_oscillation_eigenvalues(q0))
     w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(w2, initial=0.0)))]
     return None if len(w2) == 0 else float(2 * np.pi / np.sqrt(w2.min()))
 

@@ -52,14 +52,7 @@ class Scales:
 
 
 def _period(robot: Robot, q0: np.ndarray) -> float | None:
-    h = 1e-6
-    K = np.empty((robot.nv, robot.nv))
-    for j in range(robot.nv):
-        dq = np.zeros(robot.nv)
-        dq[j] = h
-        K[:, j] = (robot.static_torque_numeric(q0 + dq) - robot.static_torque_numeric(q0 - dq)) / (2 * h)
-    M = robot.mass_matrix_numeric(q0)
-    w2 = np.linalg.eigvals(np.linalg.solve(M, 0.5 * (K + K.T))).real
+    w2 = robot.small_oscillation_eigenvalues(q0)
     w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
     return None if len(w2) == 0 else float(2 * math.pi / math.sqrt(w2.min()))
 
