@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolveError
+from .derivatives import assembled_nlp
 from .options import NLP_SOLVERS, nlp_options
 from .transcription import Discretization
 
@@ -28,6 +29,9 @@ class SolverSettings:
     options: dict[str, Any] = field(default_factory=dict)
     progress: bool = False
     """Show live iteration, objective and infeasibility on the terminal (stderr)."""
+    assembled: bool = True
+    """IPOPT's derivatives assembled from one interval's (:mod:`planner.ocp.derivatives`);
+    False: CasADi differentiates the whole NLP (the reference they are tested against)."""
 
 
 @dataclass
@@ -122,6 +126,9 @@ class Solver:
             )
             opts["iteration_callback"] = self._callback
         problem = {"x": disc.w, "p": disc.p, "f": disc.f, "g": disc.g}
+        if settings.name == "ipopt" and settings.assembled and disc.block is not None:
+            problem, derivatives = assembled_nlp(disc.w, disc.p, disc.g, disc.block)
+            opts.update(derivatives, expand=False)
         try:
             self.nlpsol = ca.nlpsol("nlp", settings.name, problem, opts)
         except RuntimeError as exc:

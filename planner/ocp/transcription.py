@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ..splines import hermite_pp
+from .derivatives import IntervalBlock
 from .integrators import rk4
 from .problem import OCP
 
@@ -87,6 +88,8 @@ class Discretization:
     ubg: np.ndarray
     index: dict[str, np.ndarray]
     cost_terms: ca.MX
+    block: IntervalBlock | None = None
+    """The NLP as one interval function over the mesh (:mod:`planner.ocp.derivatives`)."""
 
     @property
     def N(self) -> int:
@@ -218,8 +221,8 @@ class Transcription(ABC):
             T = w[int(index["T"][0])] if ocp.free_time else ca.MX(float(ocp.T))
             H = T * ca.DM(fractions).T
 
-        F = self.interval_function(ocp).map(N)
-        eq, path, cost = F(X[:, :N], X[:, 1:], Z, U, H, ca.repmat(p, 1, N))
+        interval = self.interval_function(ocp)
+        eq, path, cost = interval.map(N)(X[:, :N], X[:, 1:], Z, U, H, ca.repmat(p, 1, N))
         n_eq, n_path = eq.size1(), path.size1()
         g_stage = ca.vertcat(eq, path)
         path_fn, path_lo, path_hi = ocp.path_function()
@@ -258,6 +261,7 @@ class Transcription(ABC):
 
         cost_terms = ca.sum2(cost)
         f = p[0] * T + (ca.dot(p[1:], cost_terms) if cost.size1() else 0)
+        block = self._block(ocp, interval, index, fractions, optimize_lengths, n_w, g[1:])
 
         lbw, ubw = np.full(n_w, -np.inf), np.full(n_w, np.inf)
         lbw[index["X"]] = np.tile(ocp.x_lower[:, None], (1, N + 1))
@@ -292,7 +296,39 @@ class Transcription(ABC):
             ubg=np.concatenate([np.asarray(v, dtype=float).ravel() for v in ubg]),
             index=index,
             cost_terms=cost_terms,
+            block=block,
         )
+
+    @staticmethod
+    def _block(
+        ocp: OCP, interval: ca.Function, index, fractions, optimize_lengths, n_w, rest
+    ) -> IntervalBlock:
+        """The interval function of the local variables v = (x_k, x_k+1, interior states, u_k[,
+        T or h_k]) and a constant s (h = s T, s h_k, or s itself when T is fixed)."""
+        N, nx = len(fractions), ocp.nx
+        parts = [index["X"][:, :N], index["X"][:, 1:], index["inner"], index["U"]]
+        horizon = np.zeros(n_w)
+        if optimize_lengths:
+            parts.append(index["H"])
+            scale = np.ones(N)
+            horizon[index["H"].ravel()] = 1.0
+        elif "T" in index:
+            parts.append(np.repeat(index["T"][None, :], N, axis=1))
+            scale = fractions.copy()
+            horizon[index["T"]] = 1.0
+        else:
+            scale = float(ocp.T) * fractions
+        local = np.concatenate([np.asarray(a, dtype=np.int64).reshape(-1, N) for a in parts], axis=0)
+        n_inner, nu = index["inner"].shape[0], index["U"].shape[0]
+        v, s = ca.SX.sym("v", local.shape[0]), ca.SX.sym("s")
+        q = ca.SX.sym("p", interval.size1_in(5))
+        cuts = np.cumsum([0, nx, nx, n_inner, nu])
+        h = s * v[-1] if len(parts) == 5 else s
+        outputs = interval(*(v[int(a) : int(b)] for a, b in zip(cuts[:-1], cuts[1:])), h, q)
+        function = ca.Function("interval", [v, s, q], outputs)
+        fixed = 0.0 if (optimize_lengths or "T" in index) else float(ocp.T)
+        rest = ca.vertcat(*rest) if rest else ca.MX(0, 1)
+        return IntervalBlock(function, local, scale, rest, horizon, fixed)
 
     # shared by the interval functions
     @staticmethod
