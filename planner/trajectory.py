@@ -13,6 +13,7 @@ sampled torques instead.
 
 from __future__ import annotations
 
+import bisect
 import csv
 import io
 from collections.abc import Callable, Sequence
@@ -81,6 +82,8 @@ class Trajectory:
         self._passive = passive_torque
         self.knots = np.asarray(state.x if knots is None else knots, dtype=float)
         self._tau_samples = tau_samples
+        self._state_at: _Horner | None = None
+        self._u_at: _Horner | None = None
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -181,6 +184,19 @@ class Trajectory:
     def state(self, t) -> np.ndarray:
         """x = [q; v] at times t (rows)."""
         return np.atleast_2d(self.state_pp(np.clip(t, self.t0, self.tf)))
+
+    def state_at(self, t: float) -> np.ndarray:
+        """x = [q; v] at one time (1-D): :meth:`state` without SciPy's per-call overhead, for
+        controllers called at every sample of a closed loop (the same polynomial by Horner's rule)."""
+        if self._state_at is None:
+            self._state_at = _Horner(self.state_pp)
+        return self._state_at(t)
+
+    def u_at(self, t: float) -> np.ndarray:
+        """u at one time (1-D); see :meth:`state_at`."""
+        if self._u_at is None:
+            self._u_at = _Horner(self.control_pp)
+        return self._u_at(t)
 
     def q(self, t) -> np.ndarray:
         return self.state(t)[:, : self.nv]
@@ -391,3 +407,29 @@ def selection_matrix(joint_names: Sequence[str], actuated: Sequence[str]) -> np.
     for k, name in enumerate(actuated):
         B[list(joint_names).index(name), k] = 1.0
     return B
+
+
+class _Horner:
+    """A piecewise polynomial at one time at a time, on the interval SciPy picks (x[i] <= t <
+    x[i+1], the last one closed; t clipped to the breakpoints). SciPy's PPoly costs ~37 us per
+    call (its attributes alone ~2 us each); this a few."""
+
+    def __init__(self, pp: PPoly) -> None:
+        x = np.asarray(pp.x, dtype=float)
+        self.breaks = x.tolist()
+        self.c = np.ascontiguousarray(np.asarray(pp.c, dtype=float).swapaxes(0, 1))  # (m, k, ...)
+        self.lo, self.hi, self.last = float(x[0]), float(x[-1]), len(x) - 2
+        self.order = self.c.shape[1]
+
+    def __call__(self, t: float) -> np.ndarray:
+        t = min(max(float(t), self.lo), self.hi)
+        i = min(max(bisect.bisect_right(self.breaks, t) - 1, 0), self.last)
+        c = self.c[i]
+        if self.order == 1:
+            return c[0].copy()
+        s = t - self.breaks[i]
+        value = c[0] * s + c[1]
+        for row in c[2:]:
+            value *= s
+            value += row
+        return value

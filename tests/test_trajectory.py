@@ -68,6 +68,19 @@ def test_interpolation_is_the_collocation_polynomial(tiny):
         np.testing.assert_allclose(ai, ddq, atol=1e-7)
 
 
+def test_one_time_evaluation_is_the_same_polynomial(tiny):
+    """state_at / u_at (what closed-loop controllers call at every sample) equal state / u
+    (SciPy's PPoly) to 1e-13 at random times, at every knot (the interval SciPy picks there) and
+    outside the horizon (clipped); a time a knot off is caught (the check can fail)."""
+    traj = tiny[1].trajectory
+    rng = np.random.default_rng(0)
+    t = np.concatenate([rng.uniform(traj.t0 - 0.2, traj.tf + 0.2, 500), traj.knots])
+    np.testing.assert_allclose(np.array([traj.state_at(ti) for ti in t]), traj.state(t), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(np.array([traj.u_at(ti) for ti in t]), traj.u(t), rtol=0, atol=1e-13)
+    shifted = np.array([traj.u_at(ti) for ti in traj.knots[1:-1] - 1e-9])
+    assert np.abs(shifted - traj.u(traj.knots[1:-1])).max() > 1e-6
+
+
 def test_verification_measures_the_passive_residual_in_newton_metres(tiny):
     """Adding delta = 0.1 rad/s^2 to the passive joint's acceleration must make the check report
     a residual of m22 delta = (m2 lc2^2 + I2) delta = 8.46e-3 N m (rnea is linear in a), to 1e-6."""

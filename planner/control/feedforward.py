@@ -33,7 +33,7 @@ class FeedforwardReplay(Controller):
         self.trajectory = trajectory
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        u = self.trajectory.u(min(t, self.trajectory.tf))[0]
+        u = self.trajectory.u_at(t)
         self.log.append(t, u=u.tolist())
         return u
 
@@ -59,9 +59,9 @@ class PDFeedforward(Controller):
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         tt = min(t, self.trajectory.tf)
-        ref = self.trajectory.state(tt)[0]
+        ref = self.trajectory.state_at(tt)
         nq = len(ref) // 2
-        u_ff = self.trajectory.u(tt)[0] if t <= self.trajectory.tf else np.zeros(len(self.act))
+        u_ff = self.trajectory.u_at(tt) if t <= self.trajectory.tf else np.zeros(len(self.act))
         e_q = ref[:nq][self.act] - x[:nq][self.act]
         e_v = ref[nq:][self.act] - x[nq:][self.act]
         u = u_ff + self.kp * e_q + self.kd * e_v

@@ -81,7 +81,7 @@ class PolePlacement(Controller):
             self.log.append(t, u=u.tolist(), mode="hold")
             return u
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
-        e = x - traj.state(t)[0]
+        e = x - traj.state_at(t)
         e = wrap_angles(e, self.robot.nq)
         u = traj.u(t)[0] - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="track", gain=float(np.linalg.norm(self.K[k])))
