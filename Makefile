@@ -44,6 +44,7 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bridge.py
 	$(PY) benchmarks/ocp.py
+	$(PY) benchmarks/nlp_build.py
 	$(PY) benchmarks/closed_loop.py
 	$(PY) benchmarks/nmpc.py
 	$(PY) benchmarks/zoo.py

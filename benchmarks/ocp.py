@@ -5,8 +5,9 @@ Run: ``.venv/bin/python benchmarks/ocp.py [--repeat 3]``. Prints a Markdown tabl
 For each shipped swing-up problem the warm start is the problem's rewinding trajectory (the
 Pendubot: the linear guess, which wins in its pipeline), the same for every N, and the problem's continuation schedule is solved on one NLP (the effort weights
 are NLP parameters). Columns:
-- build [s]: NLP construction (the mapped interval function, IPOPT with exact Hessian,
-  ``expand=True``), median over repeats;
+- build [s]: NLP construction (the mapped interval function, IPOPT with the exact Hessian
+  assembled from one interval's: planner.ocp.derivatives, benchmarks/nlp_build.py), median over
+  repeats;
 - solve [s]: all solves of the schedule, median; iterations: their total;
 - T* [s]: minimal time at the last step (no mesh refinement: the raw N-interval solution);
 - build + solve [s], and solve / N relative to N = 40 (linear growth gives 1.0).

@@ -242,8 +242,10 @@ def _commanded(robot, sim, saturation):
 def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
     """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.013 s
     (5e-4), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.8828
-    N m): within 1 mm at 2.00 s (5e-3) vs 11.11 s, ratio 0.180 (5e-4); the applied peak 2.70 N m
-    (5e-3), ratio 0.94 to the staged peak (5e-3), and the *commanded* peak is below the saturation
+    N m): within 1 mm at 2.00 s (5e-3) vs 11.11 s, ratio 0.180 (5e-4); the applied peak 2.70-2.71
+    N m (the README's range, 5e-3 outside it: the TVLQR's feedback peak follows the plan's refined
+    mesh, 2.7005 N m on 286 intervals, 2.7108 on 287, from two plans whose T* agree to 1e-7 s and
+    whose NLP derivatives agree to rounding), ratio 0.94 to the staged peak (5e-3), and the *commanded* peak is below the saturation
     too (never clipped: the 0.94 is a result, not the clip); int u^2 ratio 2.35 (5e-3); final error
     3.8e-6 m (5e-8), M_p v below 1e-9. These are the README's figures at the precision printed."""
     c = AcrobotAngleConstraint.of(acrobot)
@@ -262,7 +264,7 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
     assert result.trajectory.state(result.trajectory.tf)[0][0] == pytest.approx(BOOK_42_Q1, abs=1e-4)
     assert ours.time_to_target == pytest.approx(2.00, abs=5e-3)
     assert ours.time_to_target / staged.time_to_target == pytest.approx(0.180, abs=5e-4)
-    assert ours.max_abs_u["joint2"] == pytest.approx(2.70, abs=5e-3)
+    assert 2.695 <= ours.max_abs_u["joint2"] <= 2.715, ours.max_abs_u
     assert ours.max_abs_u["joint2"] / staged.max_abs_u["joint2"] == pytest.approx(0.94, abs=5e-3)
     peak, clipped = _commanded(acrobot, sim, staged.max_abs_u)["joint2"]
     assert peak < staged.max_abs_u["joint2"] and clipped == 0.0, (peak, clipped)

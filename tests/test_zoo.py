@@ -37,7 +37,6 @@ MISSED = {
     "acrobot_large": "cost 1.011 x reference (T 4.869 s vs 4.715 s): a 40-start, 300-iteration screening finds it",
     "acrobot_unit": "cost 1.19 x reference (T 4.909 s vs 4.068 s, which 1 of 200 reference starts found)",
     "paa_three_link": "cost 1.023 x reference (T 1.1865 s vs 1.1806 s, another effort split)",
-    "pendubot_unit_weak": "cost 1.11 x reference (T 3.745 s vs 3.369 s)",
     "realaigym_acrobot": "cost 1.15 x reference (T 2.060 s vs 1.778 s)",
 }
 

@@ -12,11 +12,14 @@ between intervals and the horizon T). The few constraints outside the intervals 
 conditions, the final node's path constraints, length bounds) are differentiated by CasADi as
 usual; they do not grow with N, except linearly.
 
-:func:`assembled_derivatives` returns the three functions in the signatures of CasADi's own
-(``nlp_grad_f``, ``nlp_jac_g``, ``nlp_hess_l``), for the ``grad_f``, ``jac_g`` and ``hess_lag``
-options of ``nlpsol``. Their values equal CasADi's to rounding (tests/test_ocp.py compares them
-at random points for every transcription, free and fixed time, optimized lengths and path and
-end-effector constraints).
+:func:`assembled_nlp` returns the NLP (f and g as mapped calls of the interval's cost and
+constraints alone, for ``nlpsol`` without ``expand``) and the three derivative functions in the
+signatures of CasADi's own (``nlp_grad_f``, ``nlp_jac_g``, ``nlp_hess_l``), for the ``grad_f``,
+``jac_g`` and ``hess_lag`` options of ``nlpsol``. All five equal CasADi's to rounding, with the
+same sparsity (tests/test_derivatives.py compares them at random points for every
+transcription, free and fixed time, optimized lengths, path and end-effector constraints). The
+evaluations cost what the expanded SX functions cost (within ~10 %); at N = 2000 the build takes
+0.44 s instead of 21.6 s.
 """
 
 from __future__ import annotations
@@ -33,7 +36,8 @@ class IntervalBlock:
     with v = w[index[:, k]] the interval's variables and s = scale[k] the constant that makes its
     length (h = s v[-1] when the length depends on a variable, else h = s); the intervals' (eq;
     path) rows come first in g, interval-major; ``rest`` is the remaining constraints, an MX of
-    (w, p); ``horizon`` is dT/dw (the objective is p[0] T + p[1:] . sum of the costs; T = horizon . w + fixed_horizon)."""
+    (w, p); ``horizon`` is dT/dw. The objective is p[0] T + p[1:] . (sum of the costs), with
+    T = horizon . w + fixed_horizon."""
 
     function: ca.Function
     index: np.ndarray  # (n_v, N) int
