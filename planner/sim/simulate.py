@@ -147,6 +147,9 @@ def simulate(
     tau_noise = np.zeros(nv)
     status, message = "ok", f"simulated {duration:g} s"
     zero = np.zeros(nv)
+    lower = -limits
+    # The arrays the loop keeps are never changed in place (every step makes new ones), so the
+    # logs take them without copies; the divergence test is one comparison (False for NaN).
     for k in range(steps):
         t = t0 + k * plant_dt
         if k % every == 0:
@@ -160,15 +163,16 @@ def simulate(
                 measured = measured + amp * draw
             command = np.asarray(controller(t, measured), dtype=float).reshape(nu)
             queue.append(command)
-            u = np.clip(queue.popleft(), -limits, limits)
+            u = np.minimum(np.maximum(queue.popleft(), lower), limits)  # np.clip's values
             t_ctrl.append(t)
             measured_log.append(measured)
             commanded_log.append(command)
-            tau_noise = zero.copy()
-            for a, b, amplitude, mask in windows:
-                if a <= t < b:
-                    tau_noise = tau_noise + amplitude * mask * rng.uniform(-1.0, 1.0, nv)
-        tau_extra = tau_noise.copy()
+            if windows:
+                tau_noise = zero.copy()
+                for a, b, amplitude, mask in windows:
+                    if a <= t < b:
+                        tau_noise = tau_noise + amplitude * mask * rng.uniform(-1.0, 1.0, nv)
+        tau_extra = tau_noise
         for a, b, torque in impulses:
             if a <= t < b:
                 tau_extra = tau_extra + torque
@@ -183,11 +187,11 @@ def simulate(
                 rtol=rtol,
                 atol=rtol,
             )
-            x = sol.y[:, -1]
-        applied_log.append(u.copy())
+            x = sol.y[:, -1].copy()
+        applied_log.append(u)
         ts.append(t + plant_dt)
-        xs.append(x.copy())
-        if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > max_state:
+        xs.append(x)
+        if not np.abs(x).max() <= max_state:
             status = "diverged"
             message = f"the state left |x| <= {max_state:g} (or became NaN) at t = {t + plant_dt:.6g} s"
             break
