@@ -326,10 +326,13 @@ def _cli(*args: str) -> tuple[subprocess.CompletedProcess, float]:
 
 def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
     """`planner validate` on a boundary state outside the URDF's ±2.5 rad limit of joint3 (or its
-    6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 1 s
+    6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 5 s
     of CPU spent beyond importing the planner (measured against `python -c "import planner.cli"`;
     CPU rather than wall time, which a shared machine stretches: 1.8 s wall at load 9; on a warm
-    install, the bytecode compiled by a first run). The
+    install, the bytecode compiled by a first run). "At once" means before any solve: the bug this
+    guards against ran a 4.5-minute solve first. The bound is 5 s, not 1: the validation itself
+    (loading pinocchio, casadi and the URDF) stayed below 1.1 s in the green CI runs and took 1.54 s in two
+    clean-clone runs on a busy machine, so a 1 s bound failed on contention, not on behaviour. The
     ±pi joint is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the
     problem file's `position_limits: none` lifts joint3's limit."""
     final = {"q": [0, 0, 3.0]}
@@ -345,7 +348,7 @@ def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
         "field 'task.final.q.joint3': 3 rad is outside the position_limits of joint 'joint3' [-2.5, 2.5] rad"
         in proc.stderr
     ), proc.stderr
-    assert cpu - imports < 1.0, (cpu, imports)
+    assert cpu - imports < 5.0, (cpu, imports)
     proc, _ = _cli("validate", str(_exported_problem(tmp_path, final={"q": [0, 0, 0], "v": [0, 0, 7]})))
     assert (
         proc.returncode == 2
