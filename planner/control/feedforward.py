@@ -58,10 +58,9 @@ class PDFeedforward(Controller):
         self.kd = np.broadcast_to(np.asarray(kd, dtype=float), (len(self.act),))
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        tt = min(t, self.trajectory.tf)
-        ref = self.trajectory.state_at(tt)
+        ref = self.trajectory.state_at(t)  # clipped to the plan's horizon
         nq = len(ref) // 2
-        u_ff = self.trajectory.u_at(tt) if t <= self.trajectory.tf else np.zeros(len(self.act))
+        u_ff = self.trajectory.u_at(t) if t <= self.trajectory.tf else np.zeros(len(self.act))
         e_q = ref[:nq][self.act] - x[:nq][self.act]
         e_v = ref[nq:][self.act] - x[nq:][self.act]
         u = u_ff + self.kp * e_q + self.kd * e_v

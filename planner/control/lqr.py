@@ -214,9 +214,8 @@ class TVLQR(Controller):
             self.log.append(t, u=u.tolist(), mode="lqr")
             return u
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
-        tt = min(t, traj.tf)
-        e = x - traj.state_at(tt)
-        u_ff = self._u_hold if t > traj.tf and self._u_hold is not None else traj.u_at(tt)
+        e = x - traj.state_at(t)  # state_at / u_at clip t to the plan's horizon
+        u_ff = self._u_hold if t > traj.tf and self._u_hold is not None else traj.u_at(t)
         u = u_ff - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="tvlqr", error=float(np.linalg.norm(e)))
         return u

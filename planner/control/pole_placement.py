@@ -83,6 +83,6 @@ class PolePlacement(Controller):
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
         e = x - traj.state_at(t)
         e = wrap_angles(e, self.robot.nq)
-        u = traj.u(t)[0] - self.K[k] @ e
+        u = traj.u_at(t) - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="track", gain=float(np.linalg.norm(self.K[k])))
         return u
