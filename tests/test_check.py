@@ -418,3 +418,64 @@ def test_the_pipeline_fails_a_converged_verified_plan_whose_independent_check_fa
     independent = _independent_check(planned, paa, planner.tasks.load_robot(paa), said.append)
     status, reason = outcome(planned, independent)
     assert status == "failed" and "could not run" in reason and "do not match" in reason
+
+
+def _velocity_file(tmp_path: Path, v2, q2) -> Path:
+    """A 1 ms file of book 4.2's arm with joint 1 at rest and joint 2 moving as v2, q2 (functions
+    of t, q2 the exact integral of v2), u = 0: only its limit items are asserted below."""
+    t = np.round(np.arange(1001) * 1e-3, 12)
+    zero = np.zeros_like(t)
+    data = np.column_stack([t, zero, q2(t), zero, v2(t), zero])
+    return _write(tmp_path / "v.csv", ["t", "q_joint1", "q_joint2", "v_joint1", "v_joint2", "u_joint2"], data)
+
+
+def _velocity_limited() -> planner.Problem:
+    return _variant(
+        lambda s: s.replace("joint2: {effort_limit: 2.595}", "joint2: {effort_limit: 2.595, velocity_limit: 20.0}")
+    )
+
+
+def test_a_velocity_that_leaves_its_limit_with_a_kink_passes_its_limit_check(tmp_path):
+    """v2 ramps at 40 rad/s^2 to its 20 rad/s limit at t = 0.5003 s (between samples) and stays
+    there: every sample and the motion itself are within the limit. The cubic spline of v alone
+    rings past it at a midpoint (asserted > 1e-5 rad/s, 10x the tolerance), the Hermite
+    derivative of (q, v) does not; the check's figure is below 1e-12 rad/s, rounding (it takes
+    the reconstruction that violates less: the zoo's RealAIGym plan failed on exactly this, by
+    5.1e-4 rad/s)."""
+    from scipy.interpolate import CubicSpline
+
+    knee = 0.5003
+
+    def v2(t):
+        return 20.0 * np.minimum(1.0, t / knee)
+
+    def q2(t):
+        return np.where(t < knee, 20.0 * t**2 / (2 * knee), 10.0 * knee + 20.0 * (t - knee))
+
+    path = _velocity_file(tmp_path, v2, q2)
+    t = np.round(np.arange(1001) * 1e-3, 12)
+    mid = 0.5 * (t[1:] + t[:-1])
+    assert CubicSpline(t, v2(t))(mid).max() - 20.0 > 1e-5
+    report = planner.check(path, _velocity_limited(), simulate=False)
+    assert report["velocity limits"].ok and report["velocity limits"].figure < 1e-12
+
+
+def test_a_velocity_over_its_limit_between_samples_only_fails(tmp_path):
+    """Damaged: v2 = 20.00002 cos(sqrt(20) (t - 0.6005)) peaks 2e-5 rad/s over its 20 rad/s limit
+    at a midpoint, every sample is within it (19.99992 at the nearest ones). Both
+    reconstructions see the peak: the figure is 2e-5 rad/s (to 1e-6), 20x the tolerance."""
+    peak, w, tp = 20.00002, np.sqrt(20.0), 0.6005
+
+    def v2(t):
+        return peak * np.cos(w * (t - tp))
+
+    def q2(t):
+        return peak / w * np.sin(w * (t - tp))
+
+    path = _velocity_file(tmp_path, v2, q2)
+    t = np.round(np.arange(1001) * 1e-3, 12)
+    assert np.abs(v2(t)).max() < 20.0
+    report = planner.check(path, _velocity_limited(), simulate=False)
+    assert not report["velocity limits"].ok
+    assert report["velocity limits"].figure == pytest.approx(2e-5, abs=1e-6)
+    assert "v_joint2" in report["velocity limits"].where

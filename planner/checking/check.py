@@ -257,7 +257,12 @@ def check(
     - ``initial state`` / ``final state``: the problem's fixed entries (modulo 2 pi with
       ``wrap: true``) and bounded entries.
     - ``end effector``: the final frame position against ``task.final.end_effector``.
-    - ``torque limits``, ``velocity limits``, ``position limits``: at samples and midpoints.
+    - ``torque limits``, ``velocity limits``, ``position limits``: at samples and midpoints. A
+      velocity at a midpoint has two reconstructions from the file, the cubic spline of v and the
+      derivative of the Hermite spline of (q, v); it violates a limit only when both put it
+      outside (where v runs along its limit and leaves it with a kink, the spline of v alone
+      rings past the limit by up to 5e-4 rad/s at 1 ms samples while every sample and the
+      plan's own polynomial stay inside: the zoo's RealAIGym Acrobot).
 
     The problem's path constraints are the velocity and position limits (checked above); the only
     other one, the power split of an energy objective, binds the OCP's slack controls, which no
@@ -320,7 +325,9 @@ def check(
         notes.append("end effector: the problem sets no end-effector target")
     else:
         items.append(ee)
-    items += _limits(problem, robot, s, t_all, q_all, v_all, hold, tol.limits)
+    lower, upper = path_bounds(problem, robot)
+    v_limits = _least_violating(v_all, np.concatenate([s.v, q_spline(mid, 1)]), lower, upper, robot.nq)
+    items += _limits(problem, robot, s, t_all, q_all, v_limits, hold, tol.limits)
     if problem.objective.energy > 0:
         notes.append(
             "path constraint 'power' (energy objective) binds the OCP's slack controls: not in a file"
@@ -598,6 +605,15 @@ def _end_effector(problem: Problem, robot: Robot, s: FileSamples, tol: float) ->
             expected = f"{e.value:g}" if e.value is not None else f"in [{e.lower:g}, {e.upper:g}]"
             worst, where = float(err), f"{ee.frame} {axis} = {pi:.9g} m, expected {expected}"
     return CheckItem("end effector", worst, tol, "m", where)
+
+
+def _least_violating(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, n: int) -> np.ndarray:
+    """Per point and joint, the one of two reconstructions of the velocity (rows: times) that
+    violates the velocity limits (``lower[n:]``, ``upper[n:]``) less."""
+    lo, hi = lower[n:], upper[n:]
+    excess_a = np.maximum(a - hi, lo - a)
+    excess_b = np.maximum(b - hi, lo - b)
+    return np.where(excess_b < excess_a, b, a)
 
 
 def _violation(name: str, t, values, lower, upper, labels, unit: str, tol: float) -> CheckItem:
