@@ -431,7 +431,9 @@ def _velocity_file(tmp_path: Path, v2, q2) -> Path:
 
 def _velocity_limited() -> planner.Problem:
     return _variant(
-        lambda s: s.replace("joint2: {effort_limit: 2.595}", "joint2: {effort_limit: 2.595, velocity_limit: 20.0}")
+        lambda s: s.replace(
+            "joint2: {effort_limit: 2.595}", "joint2: {effort_limit: 2.595, velocity_limit: 20.0}"
+        )
     )
 
 

@@ -607,7 +607,9 @@ def _end_effector(problem: Problem, robot: Robot, s: FileSamples, tol: float) ->
     return CheckItem("end effector", worst, tol, "m", where)
 
 
-def _least_violating(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, n: int) -> np.ndarray:
+def _least_violating(
+    a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, n: int
+) -> np.ndarray:
     """Per point and joint, the one of two reconstructions of the velocity (rows: times) that
     violates the velocity limits (``lower[n:]``, ``upper[n:]``) less."""
     lo, hi = lower[n:], upper[n:]
