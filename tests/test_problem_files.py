@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -309,61 +308,66 @@ def _exported_problem(tmp_path: Path, **changes) -> Path:
     return write(tmp_path, data)
 
 
-def _children_cpu() -> float:
-    """CPU seconds (user + system) of this process's finished children: unlike wall time, it does
-    not grow when the machine is shared."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def _cli(*args: str) -> tuple[subprocess.CompletedProcess, float]:
-    """The CLI's result and its CPU seconds."""
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    """The installed ``planner`` command's result."""
     exe = Path(sys.executable).with_name("planner")
-    start = _children_cpu()
-    proc = subprocess.run([str(exe), *args], capture_output=True, text=True)
-    return proc, _children_cpu() - start
+    return subprocess.run([str(exe), *args], capture_output=True, text=True)
 
 
-def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path):
-    """`planner validate` on a boundary state outside the URDF's ±2.5 rad limit of joint3 (or its
-    6 rad/s): exit 2, one line naming the joint, the value and the limit, with no more than 5 s
-    of CPU spent beyond importing the planner (measured against `python -c "import planner.cli"`;
-    CPU rather than wall time, which a shared machine stretches: 1.8 s wall at load 9; on a warm
-    install, the bytecode compiled by a first run). "At once" means before any solve: the bug this
-    guards against ran a 4.5-minute solve first. The bound is 5 s, not 1: the validation itself
-    (loading pinocchio, casadi and the URDF) stayed below 1.1 s in the green CI runs and took 1.54 s in two
-    clean-clone runs on a busy machine, so a 1 s bound failed on contention, not on behaviour. The
-    ±pi joint is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the
-    problem file's `position_limits: none` lifts joint3's limit."""
-    final = {"q": [0, 0, 3.0]}
-    # once before measuring: the first run after an install compiles the planner's and its
-    # libraries' bytecode (measured 1.55 s of CPU on a fresh clone), which is not validation
-    _cli("validate", str(_exported_problem(tmp_path, final=final)))
-    proc, cpu = _cli("validate", str(_exported_problem(tmp_path, final=final)))
-    start = _children_cpu()
-    subprocess.run([sys.executable, "-c", "import planner.cli"], check=True)
-    imports = _children_cpu() - start
+class NLPBuilt(Exception):
+    """Raised by the trap of the test below when anything builds an NLP solver."""
+
+
+def test_a_boundary_state_outside_a_urdf_limit_exits_2_at_once(tmp_path, capsys, monkeypatch):
+    """`planner validate` and `planner solve` on a boundary state outside the URDF's ±2.5 rad limit
+    of joint3 (or its 6 rad/s): exit 2, one line naming the joint, the value and the limit, before
+    any NLP is built ("at once": the bug this guards against ran a 4.5-minute solve first). Checked
+    by behaviour, not by a CPU bound (which failed on busy machines): with the NLP solver's
+    constructor replaced by one that raises, both commands still exit 2 with the limit's line; the
+    trap is armed (the damaged case): `planner solve` on the valid file reaches it. The ±pi joint
+    is no limit (q2 = pi is 2.7e-8 outside ±3.1415926) and the valid line says so; the problem
+    file's `position_limits: none` lifts joint3's limit."""
+    from planner.ocp import nlp
+
+    def trap(*args, **kwargs):
+        raise NLPBuilt("an NLP was built")
+
+    monkeypatch.setattr(nlp.Solver, "__init__", trap)
+    bad = _exported_problem(tmp_path, final={"q": [0, 0, 3.0]})
+    for command in ("validate", "solve"):
+        code, _, err = run_cli(
+            [command, str(bad), "--out", str(tmp_path / "out")]
+            if command == "solve"
+            else [command, str(bad)],
+            capsys,
+        )
+        assert code == 2 and err.count("\n") == 1, (command, err)
+        assert "3 rad is outside the position_limits of joint 'joint3' [-2.5, 2.5] rad" in err, err
+    with pytest.raises(NLPBuilt):
+        main(["solve", str(_exported_problem(tmp_path)), "--out", str(tmp_path / "out")])
+    monkeypatch.undo()
+    bad = _exported_problem(tmp_path, final={"q": [0, 0, 3.0]})  # the same path: rewrite it
+    proc = _cli("validate", str(bad))  # the installed command: one line, no traceback
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert (
         "field 'task.final.q.joint3': 3 rad is outside the position_limits of joint 'joint3' [-2.5, 2.5] rad"
         in proc.stderr
     ), proc.stderr
-    assert cpu - imports < 5.0, (cpu, imports)
-    proc, _ = _cli("validate", str(_exported_problem(tmp_path, final={"q": [0, 0, 0], "v": [0, 0, 7]})))
+    proc = _cli("validate", str(_exported_problem(tmp_path, final={"q": [0, 0, 0], "v": [0, 0, 7]})))
     assert (
         proc.returncode == 2
         and "7 rad/s is outside the velocity_limit of joint 'joint3' [-6, 6] rad/s" in (proc.stderr)
     )
-    proc, _ = _cli("validate", str(_exported_problem(tmp_path)))
+    proc = _cli("validate", str(_exported_problem(tmp_path)))
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.count("\n") == 1
     assert "valid (exported: exported_3link" in proc.stdout
     assert "; joint2: URDF limits ±3.1415926 read as no position limit" in proc.stdout
     moving = {"q": [0, 0, 3.0], "v": [0, 0, 1.0]}  # not at rest: the holding-torque check is off
-    proc, _ = _cli("validate", str(_exported_problem(tmp_path, final=moving)))
+    proc = _cli("validate", str(_exported_problem(tmp_path, final=moving)))
     assert proc.returncode == 2 and "3 rad is outside the position_limits of joint 'joint3'" in proc.stderr
     lifted = _exported_problem(tmp_path, final=moving, joints={"joint3": {"position_limits": "none"}})
-    proc, _ = _cli("validate", str(lifted))
+    proc = _cli("validate", str(lifted))
     assert proc.returncode == 0, proc.stderr
 
 
