@@ -345,6 +345,13 @@ class TranscriptionSpec(StrictModel):
         default_factory=MeshRefinementSpec,
         description="mesh refinement (default: on, to its default tolerance; null: off)",
     )
+    scaling: Literal["robot", "none"] = Field(
+        "none",
+        description=(
+            "NLP variables scaled to unit size by the robot (velocities by 4 pi / the hanging period, "
+            "torques by the effort limits) or not scaled [-]"
+        ),
+    )
 
 
 # ---------------------------------------------------------------------------- initial guess

@@ -123,3 +123,119 @@ def test_the_assembled_build_does_not_grow_with_the_mesh():
         Solver(disc, SolverSettings())
         cpu[N] = time.process_time() - t0
     assert cpu[2000] < 5 * cpu[100] + 1.0, cpu
+
+
+SCALED_CASES = [
+    ("radau", 3, {}, {}),
+    ("hermite_simpson", 3, {"path": True}, {}),
+    ("radau", 3, {}, {"optimize_lengths": True}),
+    ("multiple_shooting", 3, {"fixed_T": 3.0}, {}),
+]
+
+
+def _scaled(ocp):
+    """The OCP with unequal variable scales: q 1 and 2 rad, v 6 and 9 rad/s, u 3 N m, T 4 s."""
+    return dataclasses.replace(ocp, x_scale=[1.0, 2.0, 6.0, 9.0], u_scale=3.0, T_scale=4.0)
+
+
+@pytest.mark.parametrize("method,degree,ocp_options,build_options", SCALED_CASES)
+def test_scaled_derivatives_are_the_unscaled_ones_in_scaled_variables(
+    method, degree, ocp_options, build_options
+):
+    """With x_scale, u_scale and T_scale the solver works in w~ = w / d (planner.ocp.derivatives
+    .scaled_nlp). Its five functions at w~ equal CasADi's own derivatives of the unscaled NLP at
+    w = d w~, transformed: f and g the same, grad f~ = D grad f, J~ = J D, H~ = D H D (D =
+    diag(d)), to 1e-12 relative; the same holds for CasADi differentiating the scaled NLP
+    itself (assembled=False). The comparison has power: J~ differs from J by more than 1."""
+    ocp = _scaled(_ocp("spong_acrobot_min_time", **ocp_options))
+    fractions = np.random.default_rng(3).uniform(0.5, 1.5, 7)
+    disc = make_transcription(method, degree, 3).build(ocp, fractions, **build_options)
+    d = disc.variable_scale()
+    assert sorted(set(np.round(d, 12))) != [1.0]
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-1, 1, disc.w.numel())
+    if "T" in disc.index:
+        x[disc.index["T"]] = 2.5 / 4.0
+    if "H" in disc.index:
+        x[disc.index["H"]] = rng.uniform(0.1, 0.4, disc.N) / d[disc.index["H"].ravel()]
+    p = rng.uniform(0.5, 2.0, disc.p.numel())
+    lam_g = rng.standard_normal(disc.g.numel())
+    unscaled = dataclasses.replace(
+        disc, ocp=dataclasses.replace(ocp, x_scale=None, u_scale=None, T_scale=None)
+    )
+    ref = _values(Solver(unscaled, SolverSettings(assembled=False)), d * x, p, lam_g)
+    D = ca.DM(d)
+    expected = {
+        "nlp_f": ref["nlp_f"],
+        "nlp_g": ref["nlp_g"],
+        "nlp_grad_f": [ref["nlp_grad_f"][0], D * ref["nlp_grad_f"][1]],
+        "nlp_jac_g": [ref["nlp_jac_g"][0], ca.mtimes(ref["nlp_jac_g"][1], ca.diag(D))],
+        "nlp_hess_l": [ca.mtimes(ca.diag(D), ca.mtimes(ref["nlp_hess_l"][0], ca.diag(D)))],
+    }
+    for assembled in (True, False):
+        ours = _values(Solver(disc, SolverSettings(assembled=assembled)), x, p, lam_g)
+        for name_f in FUNCTIONS:
+            for a, b in zip(ours[name_f], expected[name_f], strict=True):
+                scale = max(float(ca.norm_inf(b)), 1.0)
+                assert float(ca.norm_inf(ca.densify(a) - ca.densify(b))) <= 1e-12 * scale, (assembled, name_f)
+    J_scaled, J = ca.densify(expected["nlp_jac_g"][1]), ca.densify(ref["nlp_jac_g"][1])
+    assert float(ca.norm_inf(J_scaled - J)) > 1.0
+
+
+def test_a_scaled_solver_stays_at_the_unscaled_optimum():
+    """The scaled solver's bounds, start and solution are mapped consistently: started at the
+    unscaled solver's converged solution of the Spong swing-up (Radau-3, N = 30, T free), it
+    converges in at most 10 iterations (warm IPOPT settings) to the same point (T to 1e-7 s,
+    every variable to 1e-5 of its scale) and cost (1e-9 relative). The comparison has power: the solver's own (scaled)
+    variables, not multiplied back, differ from that point by more than 1."""
+    from planner.ocp.solve import OCPSolver, Schedule, uniform_fractions
+
+    problem = Problem.from_yaml("problems/spong_acrobot_min_time.yaml")
+    task = build_ocp(problem, load_robot(problem))
+    method = make_transcription("radau", 3, 3)
+    fractions = uniform_fractions(30)
+    settings = SolverSettings(max_iterations=3000, tolerance=1e-10)
+    plain = OCPSolver(task.ocp, method, settings)
+    from planner.guesses import linear_guess
+
+    reference = plain.solve(linear_guess(task), fractions, Schedule.single())
+    assert reference.success
+    scaled_ocp = dataclasses.replace(task.ocp, x_scale=[1.0, 1.0, 7.0, 7.0], u_scale=4.0, T_scale=3.0)
+    scaled = OCPSolver(scaled_ocp, method, settings)
+    disc, solver, _ = scaled.solver(fractions, warm=True)  # mu_init 1e-6, no bound push
+    again = solver.solve(reference.result.w, scaled_ocp.weight_vector())
+    assert again.success and again.iterations <= 10  # measured 7; a cold start takes 25
+    d = disc.variable_scale()
+    assert np.max(np.abs(again.w - reference.result.w) / d) < 1e-5
+    assert abs(disc.unpack(again.w)["T"] - reference.T) < 1e-7
+    assert again.cost == pytest.approx(reference.cost, rel=1e-9)
+    assert np.max(np.abs(again.w / d - reference.result.w)) > 1.0
+
+
+def test_robot_scaling_from_the_problem_file():
+    """`transcription.scaling: robot` sets the OCP's scales from the robot: positions 1 rad,
+    velocities 2 omega_min (omega_min^2 the smallest small-oscillation eigenvalue about the
+    hanging start; the zoo's 1 m Acrobot: 5.360 rad/s, its 2.344 s period), the torque its 2.943 N m
+    effort limit; without gravity (book 4.2's planar arm) velocities stay 1; the default is none."""
+    import math
+
+    problem = Problem.from_yaml("tests/zoo/acrobot_unit.yaml")
+    assert problem.transcription.scaling == "none"
+    assert not build_ocp(problem, load_robot(problem)).ocp.scaled
+    problem.transcription.scaling = "robot"
+    robot = load_robot(problem)
+    ocp = build_ocp(problem, robot).ocp
+    w2 = robot.small_oscillation_eigenvalues(np.array([math.pi, 0.0]))
+    omega = math.sqrt(min(w2[w2 > 0]))
+    np.testing.assert_allclose(ocp.x_scale, [1.0, 1.0, 2 * omega, 2 * omega], rtol=1e-12)
+    assert 2 * omega == pytest.approx(5.360, abs=1e-3) and 2 * math.pi / omega == pytest.approx(
+        2.344, abs=1e-3
+    )
+    np.testing.assert_allclose(ocp.u_scale, [2.943], rtol=1e-12)
+    planar = Problem.from_yaml("problems/book_4_2_planar_acrobot.yaml")
+    planar.transcription.scaling = "robot"
+    ocp = build_ocp(planar, load_robot(planar)).ocp
+    np.testing.assert_allclose(ocp.x_scale, 1.0)
+    np.testing.assert_allclose(ocp.u_scale, [2.595])
+    with pytest.raises(ValueError, match="finite and positive"):
+        dataclasses.replace(ocp, x_scale=[1.0, 1.0, 0.0, 1.0])

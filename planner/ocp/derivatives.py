@@ -165,3 +165,45 @@ def assembled_nlp(w: ca.MX, p: ca.MX, g: ca.MX, block: IntervalBlock) -> tuple[d
         ["triu_hess_gamma_x_x"],
     )
     return problem, {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
+
+
+def scaled_nlp(
+    problem: dict, derivatives: dict[str, ca.Function], scale: np.ndarray
+) -> tuple[dict, dict[str, ca.Function]]:
+    """The NLP (and its derivative functions, when given) in the variables w~ = w / scale:
+    f~(w~) = f(D w~), g~(w~) = g(D w~), grad f~ = D grad f, jac g~ = J D, hess~ = D H D, with
+    D = diag(scale). The constraints keep their units (IPOPT's gradient-based scaling acts on
+    them); the solver divides its bounds and start by ``scale`` and multiplies the solution."""
+    w, p = problem["x"], problem["p"]
+    d = np.asarray(scale, dtype=float).ravel()
+    wt = ca.MX.sym("w_scaled", w.numel())
+    W = ca.DM(d) * wt
+    fg = ca.Function("nlp_fg", [w, p], [problem["f"], problem["g"]])
+    f, g = fg(W, p)
+    out = {"x": wt, "p": p, "f": f, "g": g}
+    if not derivatives:
+        return out, {}
+
+    def column_scaled(matrix: ca.MX, rows_too: bool) -> ca.MX:
+        rows, cols = matrix.sparsity().get_triplet()
+        factor = d[np.asarray(cols, dtype=np.int64)]
+        if rows_too:
+            factor = factor * d[np.asarray(rows, dtype=np.int64)]
+        return ca.MX(matrix.sparsity(), matrix.nz[:] * ca.DM(factor))
+
+    f_value, grad = derivatives["grad_f"](W, p)
+    grad_f = ca.Function("nlp_grad_f", [wt, p], [f_value, ca.DM(d) * grad], ["x", "p"], ["f", "grad_f_x"])
+    g_value, J = derivatives["jac_g"](W, p)
+    jac_g = ca.Function(
+        "nlp_jac_g", [wt, p], [g_value, column_scaled(J, False)], ["x", "p"], ["g", "jac_g_x"]
+    )
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+    H = derivatives["hess_lag"](W, p, lam_f, lam_g)
+    hess_lag = ca.Function(
+        "nlp_hess_l",
+        [wt, p, lam_f, lam_g],
+        [column_scaled(H, True)],
+        ["x", "p", "lam_f", "lam_g"],
+        ["triu_hess_gamma_x_x"],
+    )
+    return out, {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}

@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolveError
-from .derivatives import assembled_nlp
+from .derivatives import assembled_nlp, scaled_nlp
 from .options import NLP_SOLVERS, nlp_options
 from .transcription import Discretization
 
@@ -126,9 +126,14 @@ class Solver:
             )
             opts["iteration_callback"] = self._callback
         problem = {"x": disc.w, "p": disc.p, "f": disc.f, "g": disc.g}
+        self.scale = disc.variable_scale()
         if settings.name == "ipopt" and settings.assembled and disc.block is not None:
             problem, derivatives = assembled_nlp(disc.w, disc.p, disc.g, disc.block)
+            if disc.ocp.scaled:
+                problem, derivatives = scaled_nlp(problem, derivatives, self.scale)
             opts.update(derivatives, expand=False)
+        elif disc.ocp.scaled:
+            problem = scaled_nlp(problem, {}, self.scale)[0]
         try:
             self.nlpsol = ca.nlpsol("nlp", settings.name, problem, opts)
         except RuntimeError as exc:
@@ -146,16 +151,17 @@ class Solver:
         lbw = disc.lbw if lbw is None else lbw
         ubw = disc.ubw if ubw is None else ubw
         w0 = np.clip(np.nan_to_num(np.asarray(w0, dtype=float)), lbw, ubw)
+        d = self.scale
         t0 = time.perf_counter()
         try:
-            out = self.nlpsol(x0=w0, p=weights, lbx=lbw, ubx=ubw, lbg=disc.lbg, ubg=disc.ubg)
+            out = self.nlpsol(x0=w0 / d, p=weights, lbx=lbw / d, ubx=ubw / d, lbg=disc.lbg, ubg=disc.ubg)
         except RuntimeError as exc:  # evaluation errors (NaN) inside the solver
             return NLPResult(
                 w0, float("nan"), False, f"error: {exc}"[:200], 0, time.perf_counter() - t0, float("inf")
             )
         elapsed = time.perf_counter() - t0
         stats = self.nlpsol.stats()
-        w = np.asarray(out["x"]).ravel()
+        w = np.asarray(out["x"]).ravel() * d
         g = np.asarray(out["g"]).ravel()
         infeasibility = float(np.max(np.maximum(disc.lbg - g, g - disc.ubg), initial=0.0))
         infeasibility = max(infeasibility, float(np.max(np.maximum(lbw - w, w - ubw), initial=0.0)))

@@ -68,6 +68,13 @@ class OCP:
     residual [N m]); mesh refinement estimates the local error with it."""
     state_names: list[str] = field(default_factory=list)
     control_names: list[str] = field(default_factory=list)
+    x_scale: np.ndarray | None = None
+    """Typical magnitude of each state (nx): the NLP is solved in x / x_scale, so that its
+    variables are near unit size (None: 1)."""
+    u_scale: np.ndarray | None = None
+    """Typical magnitude of each control (nu), as ``x_scale``."""
+    T_scale: float | None = None
+    """Typical horizon [s], as ``x_scale`` (the interval lengths of optimized meshes: T_scale / N)."""
 
     def __post_init__(self) -> None:
         for name in ("x_lower", "x_upper", "x0_lower", "x0_upper", "xT_lower", "xT_upper"):
@@ -79,6 +86,20 @@ class OCP:
                 self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (self.nu,)).copy()
             )
         self.weights = {"time": 0.0, **{k: 0.0 for k in self.running_costs}, **self.weights}
+        for name, n in (("x_scale", self.nx), ("u_scale", self.nu)):
+            value = getattr(self, name)
+            if value is not None:
+                value = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+                if not np.all(np.isfinite(value) & (value > 0)):
+                    raise ValueError(f"OCP.{name} must be finite and positive, got {value}")
+                setattr(self, name, value)
+        if self.T_scale is not None and not (np.isfinite(self.T_scale) and self.T_scale > 0):
+            raise ValueError(f"OCP.T_scale must be finite and positive, got {self.T_scale}")
+
+    @property
+    def scaled(self) -> bool:
+        """Whether any variable has a scale other than 1."""
+        return any(v is not None for v in (self.x_scale, self.u_scale, self.T_scale))
 
     @property
     def nx(self) -> int:

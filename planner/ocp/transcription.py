@@ -123,6 +123,23 @@ class Discretization:
     def breaks(self, values: dict[str, np.ndarray]) -> np.ndarray:
         return np.concatenate([[0.0], np.cumsum(values["h"])])
 
+    def variable_scale(self) -> np.ndarray:
+        """The typical magnitude of every decision variable (the OCP's ``x_scale``, ``u_scale``,
+        ``T_scale``; 1 where it gives none): the solver works in w / scale."""
+        ocp, scale = self.ocp, np.ones(self.w.numel())
+        xs = np.ones(ocp.nx) if ocp.x_scale is None else ocp.x_scale
+        us = np.ones(ocp.nu) if ocp.u_scale is None else ocp.u_scale
+        for name, idx in self.index.items():
+            if name in ("X", "inner"):
+                scale[idx] = np.resize(xs, idx.shape[0])[:, None]
+            elif name == "U":
+                scale[idx] = us[:, None]
+            elif name == "T" and ocp.T_scale is not None:
+                scale[idx] = ocp.T_scale
+            elif name == "H" and ocp.T_scale is not None:
+                scale[idx] = ocp.T_scale / self.N
+        return scale
+
     def guess(self, state: Guess, control: Guess, T: float) -> np.ndarray:
         """Decision vector sampling x(t) and u(t) (functions of a time array) on a horizon T."""
         h = T * self.fractions

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -101,6 +102,26 @@ def horizon_of(problem: Problem) -> tuple[float | None, float]:
     return T, float(guess)
 
 
+def variable_scales(robot: Robot, q0: np.ndarray, u_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x_scale, u_scale) of the OCP: positions 1; every velocity 4 pi / P, P the slowest
+    small-oscillation period about the initial configuration (twice the natural frequency: the
+    peak speed of a swing of about 2 rad at that period), else the smallest finite velocity limit,
+    else 1 rad/s; each control its finite upper bound (effort limit), else 1."""
+    nq = robot.nq
+    w2 = robot.small_oscillation_eigenvalues(np.asarray(q0, dtype=float)[:nq])
+    w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
+    limits = np.array([robot.joints[j].velocity_limit for j in robot.joint_names], dtype=float)
+    if len(w2):
+        v_scale = 2.0 * math.sqrt(float(w2.min()))
+    elif np.isfinite(limits).any():
+        v_scale = float(np.min(limits[np.isfinite(limits)]))
+    else:
+        v_scale = 1.0
+    bound = np.abs(np.asarray(u_upper, dtype=float))
+    u_scale = np.where(np.isfinite(bound) & (bound > 0), bound, 1.0)
+    return np.r_[np.ones(nq), np.full(nq, v_scale)], u_scale
+
+
 def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     robot.require_nq_equals_nv("planning")
     names, nq, nu = robot.joint_names, robot.nq, robot.nu
@@ -140,6 +161,8 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         state_names=[f"q_{n}" for n in names] + [f"v_{n}" for n in names],
         control_names=[f"u_{n}" for n in robot.actuated] + [f"slack{i}" for i in range(2 * cost.slack)],
     )
+    if problem.transcription.scaling == "robot":
+        ocp.x_scale, ocp.u_scale = variable_scales(robot, guess_point(initial), u_upper)
     return TaskOCP(
         ocp=ocp,
         robot=robot,
