@@ -133,7 +133,10 @@ PUBLISHED = {
 def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     """planner solve exits 0; passive-joint residual < 1e-6 N m on the dense resampling and
     bounds respected to 1e-6; CSV, MCAP, summary and plots written; the README's T* or cost of
-    the problem (PUBLISHED) to the precision printed."""
+    the problem (PUBLISHED) to the precision printed; and `planner check` of the written
+    trajectory.csv against the problem (re-read from the file at its 1 ms samples, with the
+    open-loop re-simulation) exits 0: every item within its tolerance. Its damaged inputs are in
+    tests/test_check.py."""
     out = tmp_path / name
     code = main(["solve", str(ROOT / "problems" / f"{name}.yaml"), "--out", str(out), "--quiet"])
     capsys.readouterr()
@@ -146,3 +149,6 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
         assert summary[key] == pytest.approx(value, abs=tolerance), (key, summary[key])
     for f in ("trajectory.csv", "trajectory.mcap", "angles.png", "torques.png", "strobe.png"):
         assert (out / f).is_file()
+    problem_file = str(ROOT / "problems" / f"{name}.yaml")
+    code = main(["check", str(out / "trajectory.csv"), "--problem", problem_file])
+    assert code == 0, capsys.readouterr().err

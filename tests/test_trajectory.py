@@ -171,6 +171,8 @@ def test_same_problem_gives_byte_identical_csv(tmp_path, capsys):
     assert summary["status"] == "solved" and set(summary["max_abs_u"]) == {"joint1"}
     for png in ("angles", "velocities", "torques", "energy", "strobe"):
         assert (tmp_path / "a" / f"{png}.png").stat().st_size > 1000
+    # the written file passes the independent check (10 ms samples, with the re-simulation)
+    assert main(["check", str(tmp_path / "a" / "trajectory.csv"), "--problem", str(path)]) == 0
 
 
 def test_failed_solve_exits_1_and_leaves_no_trajectory(tmp_path, capsys):
