@@ -152,3 +152,36 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     problem_file = str(ROOT / "problems" / f"{name}.yaml")
     code = main(["check", str(out / "trajectory.csv"), "--problem", problem_file])
     assert code == 0, capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def spong():
+    return plan(problem("spong_acrobot_min_time"))
+
+
+def _iterations(result) -> int:
+    """NLP iterations of a plan's search: its screened starts (if it screens) and its fine solves."""
+    screened = sum(r["iterations"] for r in result.screening.rows) if result.screening else 0
+    return screened + sum(c.iterations for c in result.candidates)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("name", ["spong_acrobot_min_time", "book_3_2_rewinding_acrobot"])
+def test_a_shipped_minimum_time_plan_does_not_hang_on_rounding(name, seed, request):
+    """Issue 11's fragility test for the shipped minimum-time problems besides book 4.3 (its own
+    test is in test_planar.py): every guess scaled by 1 + 1e-10 r, r ~ N(0, 1) seeded, reaches
+    the unperturbed plan's T* within 0.1 % with at most twice its NLP iterations, and solved
+    (verified, independent check)."""
+    from planner.problem import PerturbationSpec
+
+    reference = request.getfixturevalue("spong" if name.startswith("spong") else "book_3_2")
+    p = problem(name)
+    p.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
+    perturbed = plan(p)
+    assert perturbed.solved, perturbed.reason
+    assert perturbed.trajectory.duration == pytest.approx(reference.trajectory.duration, rel=1e-3)
+    assert _iterations(perturbed) <= 2 * _iterations(reference), (
+        _iterations(perturbed),
+        _iterations(reference),
+    )
