@@ -319,6 +319,13 @@ class MeshRefinementSpec(StrictModel):
     max_rounds: int = Field(10, ge=1, description="refinement rounds, each re-solving warm-started [-]")
     max_intervals: int = Field(6000, ge=2, description="stop refining beyond this many intervals [-]")
     samples_per_interval: int = Field(20, ge=2, description="residual samples per interval [-]")
+    align_switches: bool = Field(
+        False,
+        description=(
+            "first re-solve as phases of free duration, one per run of the same control saturation, so "
+            "that bang-bang switches fall on interval boundaries [-]"
+        ),
+    )
 
 
 class TranscriptionSpec(StrictModel):

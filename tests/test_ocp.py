@@ -147,3 +147,53 @@ def test_mesh_refinement_reaches_its_tolerance():
     assert refined.disc.N > 20
     # finer intervals also refine the piecewise-constant control: the time can only shrink a little
     assert 0.99 * sol.T < refined.T <= sol.T * (1 + 1e-9)
+
+
+def _double_integrator() -> OCP:
+    """p'' = u, |u| <= 1, from rest at 0 to rest at 1 in minimum time: T* = 2 s exactly, one
+    switch from +1 to -1 at t = 1 s (the independent reference: Pontryagin by hand)."""
+    x, u, xd = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("xd", 2)
+    return OCP(
+        dynamics=ca.Function("f", [x, u], [ca.vertcat(x[1], u)]),
+        x_lower=-np.inf,
+        x_upper=np.inf,
+        u_lower=-1.0,
+        u_upper=1.0,
+        x0_lower=[0.0, 0.0],
+        x0_upper=[0.0, 0.0],
+        xT_lower=[1.0, 0.0],
+        xT_upper=[1.0, 0.0],
+        weights={"time": 1.0},
+        T_bounds=(0.1, 10.0),
+        T_guess=3.0,
+        residual=ca.Function("r", [x, xd, u], [xd[1] - u[0]]),
+    )
+
+
+def test_switch_aligned_refinement_finds_the_exact_bang_bang_time():
+    """On 11 uniform Radau-3 intervals the switch at t = 1 s falls inside interval 6, which takes
+    an intermediate torque: T = 2.0083 s (4e-3 relative), and the residual-based refinement
+    cannot see it (the collocation is exact for p'' = u: residual 2e-14, nothing is split). With
+    ``align_switches`` the mesh is re-solved as phases of free duration (+1 | switch | -1), the
+    switch interval shrinks to its 1e-6 s bound and is removed: T = 2 s to 1e-10 on 10 intervals,
+    the switch at 1 s to 1e-9."""
+    from planner.ocp.solve import switch_phases
+
+    ocp = _double_integrator()
+    guess = linear(np.zeros(2), np.array([1.0, 0.0]), 3.0, 1)
+    results = {}
+    for align in (False, True):
+        solver = OCPSolver(ocp, make_transcription("radau", 3, 3), SolverSettings(tolerance=1e-12))
+        coarse = solver.solve(guess, uniform_fractions(11))
+        assert coarse.success and coarse.T == pytest.approx(2.0083, abs=1e-4)
+        np.testing.assert_array_equal(
+            switch_phases(coarse, ocp.u_lower, ocp.u_upper), [0] * 5 + [1] + [2] * 5
+        )
+        results[align] = solver.refine(coarse, 1e-9, align_switches=align)
+    plain, aligned = results[False], results[True]
+    assert plain.disc.N == 11 and plain.T - 2.0 > 4e-3  # blind: the damaged (unaligned) case
+    assert aligned.success and abs(aligned.T - 2.0) < 1e-10 and aligned.disc.N == 10
+    U, breaks = aligned.values["U"][0], aligned.breaks
+    switch = breaks[int(np.argmax(U < 0))]
+    assert abs(switch - 1.0) < 1e-9
+    np.testing.assert_allclose(np.abs(U), 1.0, atol=1e-8)

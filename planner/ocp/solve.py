@@ -146,10 +146,15 @@ class OCPSolver:
         self.label = label
         self._cache: dict[tuple, tuple[Discretization, Solver, float]] = {}
 
-    def solver(self, fractions: np.ndarray, warm: bool = False) -> tuple[Discretization, Solver, float]:
+    def solver(
+        self, fractions: np.ndarray, warm: bool = False, groups: np.ndarray | None = None
+    ) -> tuple[Discretization, Solver, float]:
         """(discretization, solver, build time [s]); the build time is 0 when cached. ``warm``:
-        IPOPT set up for a guess that is already near the optimum (mesh refinement)."""
+        IPOPT set up for a guess that is already near the optimum (mesh refinement). ``groups``:
+        phases of free duration (see ``Transcription.build``'s ``length_groups``)."""
         key = (*np.round(np.asarray(fractions, dtype=float) / np.sum(fractions), 15), warm)
+        if groups is not None:
+            key = (*key, "phases", *np.asarray(groups, dtype=np.int64).tolist())
         if key in self._cache:
             disc, solver, _ = self._cache[key]
             return disc, solver, 0.0
@@ -159,7 +164,8 @@ class OCPSolver:
             np.asarray(fractions, dtype=float),
             optimize_lengths=self.optimize_lengths,
             length_bounds=self.length_bounds,
-            absolute_length_bounds=self.absolute_length_bounds,
+            absolute_length_bounds=self.absolute_length_bounds if groups is None else None,
+            length_groups=groups,
         )
         settings = self.settings
         if warm and settings.name == "ipopt":
@@ -176,14 +182,16 @@ class OCPSolver:
         schedule: Schedule | None = None,
         *,
         warm: bool = False,
+        groups: np.ndarray | None = None,
     ) -> OCPSolution:
         """Run the schedule from the guess; returns the last solve (even if it failed).
 
         A step that fails keeps the previous step's solution as the next warm start. ``warm``:
-        the guess is a solution on a coarser mesh (see :data:`REFINE_IPOPT_OPTIONS`).
+        the guess is a solution on a coarser mesh (see :data:`REFINE_IPOPT_OPTIONS`). ``groups``:
+        phases of free duration on the mesh (:meth:`solver`).
         """
         schedule = schedule or Schedule.single()
-        disc, solver, build = self.solver(fractions, warm)
+        disc, solver, build = self.solver(fractions, warm, groups)
         w = guess if isinstance(guess, np.ndarray) else disc.guess(guess.state, guess.control, guess.T)
         steps: list[Step] = []
         for i, step in enumerate(schedule.steps):
@@ -255,6 +263,25 @@ class OCPSolver:
         r = np.asarray(ocp.residual.map(len(t))(x.T, xd.T, u.T))
         return np.max(np.abs(r), axis=0).reshape(-1, samples).max(axis=1)
 
+    def _without_empty_phases(
+        self, solution: OCPSolution, groups: np.ndarray, steps: list[Step]
+    ) -> tuple[OCPSolution, np.ndarray | None]:
+        """The phase solution with the intervals its solve shrank to nothing (a switch interval
+        whose phase vanished to its 1e-6 s bound, or below 1e-4 of the mean) removed and the rest re-solved (their
+        residual, a derivative over h, is meaningless)."""
+        h = np.diff(solution.breaks)
+        keep = h > max(1e-4 * h.mean(), 2e-6)
+        if keep.all():
+            return solution, groups
+        kept = groups[keep]
+        kept = np.concatenate([[0], np.cumsum(kept[1:] != kept[:-1])]).astype(np.int64)
+        pruned = self.solve(solution.as_guess("phases"), h[keep], warm=True, groups=kept)
+        pruned.steps[-1].label = f"{self.label} {int(kept[-1]) + 1} phases on {len(kept)} intervals".strip()
+        steps += pruned.steps
+        if not pruned.success:
+            return solution, groups
+        return pruned, kept
+
     def refine(
         self,
         solution: OCPSolution,
@@ -265,13 +292,35 @@ class OCPSolver:
         samples: int = 20,
         order: int | None = None,
         bound_tolerance: float | None = None,
+        align_switches: bool = False,
     ) -> OCPSolution:
         """Split the intervals whose residual exceeds ``tolerance`` (or whose state overshoots its
         path bounds between nodes by more than ``bound_tolerance``) and re-solve warm-started,
         until the tolerances hold (or the limits are reached). Each interval with error e is
-        split into ceil((e / tolerance)^(1/order)) pieces (at most 8 per round)."""
+        split into ceil((e / tolerance)^(1/order)) pieces (at most 8 per round).
+
+        ``align_switches``: first re-solve the solution's mesh as phases of free duration, one per
+        run of intervals where the controls keep their saturation pattern (:func:`switch_phases`),
+        so that each switch of a bang-bang control falls on an interval boundary instead of
+        inside an interval (where no polynomial resolves it, and splitting only brackets it);
+        the splitting rounds then keep the phases. Without switches, or if that solve fails,
+        the uniform splitting alone."""
         order = order or getattr(self.transcription, "degree", 3)
         steps = list(solution.steps)
+        groups = switch_phases(solution, self.ocp.u_lower, self.ocp.u_upper) if align_switches else None
+        if groups is not None:
+            aligned = self.solve(
+                solution.as_guess("phases"), np.diff(solution.breaks), warm=True, groups=groups
+            )
+            aligned.steps[
+                -1
+            ].label = f"{self.label} {int(groups[-1]) + 1} phases on {len(groups)} intervals".strip()
+            steps += aligned.steps
+            if aligned.success:
+                solution, groups = self._without_empty_phases(aligned, groups, steps)
+            else:
+                groups = None
+            solution.steps = steps
 
         def scaled_errors(solution: OCPSolution) -> np.ndarray:
             """Per interval, the residual in units of ``tolerance``, or a bound overshoot in units
@@ -304,23 +353,43 @@ class OCPSolver:
                     pieces[k] += extra
                     budget -= extra
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
+            split = None if groups is None else np.repeat(groups, pieces)
             guess = solution.as_guess("refinement")
-            refined = self.solve(guess, fractions, warm=True)
+            refined = self.solve(guess, fractions, warm=True, groups=split)
             if not refined.success:  # the near-optimum settings can fail where a cold start does not
                 refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals (warm)".strip()
                 steps += refined.steps
-                refined = self.solve(guess, fractions)
+                refined = self.solve(guess, fractions, groups=split)
             refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals".strip()
             if not refined.success:
                 steps += refined.steps
                 solution = OCPSolution(refined.disc, refined.values, refined.result, steps)
                 break
-            solution = refined
+            solution, groups = refined, split
             errors = scaled_errors(solution)
             steps += refined.steps
             solution.steps = steps
         solution.steps = steps
         return solution
+
+
+def switch_phases(
+    solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float = 1e-3
+) -> np.ndarray | None:
+    """Per interval, the number of its phase: the runs of intervals in which every control with
+    finite bounds stays at its upper bound, at its lower bound, or between them (within
+    ``tolerance`` x its range); None when the whole mesh is one phase."""
+    U = np.asarray(solution.values["U"], dtype=float)  # nu x N
+    lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    span = np.where(finite, hi - lo, 1.0)
+    pattern = np.where(U >= hi - tolerance * span, 1, np.where(U <= lo + tolerance * span, -1, 0))
+    pattern = np.where(finite, pattern, 0)
+    if pattern.shape[1] < 2:
+        return None
+    change = np.any(pattern[:, 1:] != pattern[:, :-1], axis=0)
+    groups = np.concatenate([[0], np.cumsum(change)]).astype(np.int64)
+    return None if groups[-1] == 0 else groups
 
 
 def uniform_fractions(n: int) -> np.ndarray:

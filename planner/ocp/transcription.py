@@ -195,15 +195,30 @@ class Transcription(ABC):
         optimize_lengths: bool = False,
         length_bounds: tuple[float, float] = (0.2, 5.0),
         absolute_length_bounds: tuple[float, float] | None = None,
+        length_groups: np.ndarray | None = None,
     ) -> Discretization:
         """The NLP on a mesh of interval fractions (summing to 1).
 
         With ``optimize_lengths`` the interval lengths h_k are variables, bounded relative to
         the mean length (``length_bounds`` times T s_k) or absolutely
         (``absolute_length_bounds`` [s]); otherwise h_k = T s_k.
+
+        ``length_groups`` (one integer per interval; implies ``optimize_lengths``): the mesh is
+        made of phases, runs of intervals with the same group number, each with a free duration
+        and its intervals in their given proportions (h_k s_k+1 = h_k+1 s_k within a run, linear
+        and sparse): the phase boundaries move to where the solution switches. No
+        relative bounds (their rows hold every h through T); h_k >= 1e-6 s.
         """
         fractions = np.asarray(fractions, dtype=float)
         fractions = fractions / fractions.sum()
+        if length_groups is not None:
+            length_groups = np.asarray(length_groups, dtype=np.int64)
+            if length_groups.shape != fractions.shape:
+                raise ValueError(
+                    f"length_groups has {length_groups.size} entries for {fractions.size} intervals"
+                )
+            optimize_lengths = True
+            absolute_length_bounds = absolute_length_bounds or (1e-6, np.inf)  # > IPOPT's bound relaxation
         N, nx, nu = len(fractions), ocp.nx, ocp.nu
         m = len(self.inner_states())
         n_inner = nx * m
@@ -267,6 +282,16 @@ class Transcription(ABC):
             g.append(ca.vec(H) - T * ca.DM(fractions) * hi)
             lbg.append(np.full(N, -np.inf))
             ubg.append(np.zeros(N))
+        if length_groups is not None:  # proportional lengths within each phase
+            same = np.flatnonzero(length_groups[1:] == length_groups[:-1])
+            if len(same):
+                Hv = ca.vec(H)
+                g.append(
+                    Hv[same.tolist()] * ca.DM(fractions[same + 1])
+                    - Hv[(same + 1).tolist()] * ca.DM(fractions[same])
+                )
+                lbg.append(np.zeros(len(same)))
+                ubg.append(np.zeros(len(same)))
         if optimize_lengths and ocp.free_time:
             g.append(T)
             lbg.append([ocp.T_bounds[0]])

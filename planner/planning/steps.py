@@ -95,6 +95,7 @@ def refine_mesh(
         samples=mr.samples_per_interval,
         order=order,
         bound_tolerance=bound_tolerance,
+        align_switches=mr.align_switches,
     )
 
 
