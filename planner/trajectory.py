@@ -198,6 +198,19 @@ class Trajectory:
             self._u_at = _Horner(self.control_pp)
         return self._u_at(t)
 
+    def states_at(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`state_at` at many times (rows), the same operations vectorized: equal to it
+        to the last bit (the compiled closed loop samples its references with it)."""
+        if self._state_at is None:
+            self._state_at = _Horner(self.state_pp)
+        return self._state_at.many(t)
+
+    def us_at(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`u_at` at many times (rows); see :meth:`states_at`."""
+        if self._u_at is None:
+            self._u_at = _Horner(self.control_pp)
+        return self._u_at.many(t)
+
     def q(self, t) -> np.ndarray:
         return self.state(t)[:, : self.nv]
 
@@ -432,4 +445,20 @@ class _Horner:
         for row in c[2:]:
             value *= s
             value += row
+        return value
+
+    def many(self, t: np.ndarray) -> np.ndarray:
+        """The values at the times t (rows): :meth:`__call__`'s clip, interval and Horner steps
+        on arrays, so every row equals a call to the last bit."""
+        t = np.minimum(np.maximum(np.asarray(t, dtype=float).ravel(), self.lo), self.hi)
+        breaks = np.asarray(self.breaks)
+        i = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, self.last)
+        c = self.c[i]  # (n, k, ...)
+        if self.order == 1:
+            return c[:, 0].copy()
+        s = (t - breaks[i]).reshape((-1,) + (1,) * (c.ndim - 2))
+        value = c[:, 0] * s + c[:, 1]
+        for r in range(2, self.order):
+            value *= s
+            value += c[:, r]
         return value

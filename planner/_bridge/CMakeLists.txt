@@ -37,7 +37,8 @@ nanobind_add_module(_core NB_STATIC
   src/inverse_dynamics.cpp
   src/mass_and_energy.cpp
   src/kinematics.cpp
-  src/plant.cpp)
+  src/plant.cpp
+  src/closed_loop.cpp)
 
 target_include_directories(_core SYSTEM PRIVATE
   "${CMEEL_PREFIX}/include"
@@ -57,6 +58,8 @@ target_compile_definitions(_core PRIVATE
   PINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0)
 # The module only builds expression graphs once per robot: -O1 keeps the compile at minutes.
 target_compile_options(_core PRIVATE -O1 -w)
+# The numeric plant and the compiled closed loop run per step: optimized.
+set_source_files_properties(src/plant.cpp src/closed_loop.cpp PROPERTIES COMPILE_OPTIONS "-O2")
 target_link_libraries(_core PRIVATE "${CASADI_LIB}" "${PINOCCHIO_PARSERS_LIB}" "${PINOCCHIO_DEFAULT_LIB}")
 
 # Installed as <site-packages>/planner/_bridge/_core*.so, next to <site-packages>/casadi and

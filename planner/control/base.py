@@ -35,6 +35,13 @@ class ControllerLog:
     def rows(self) -> list[dict]:
         return list(self._rows)
 
+    @classmethod
+    def of_rows(cls, rows: list[dict]) -> ControllerLog:
+        """A log holding ``rows`` (each with its time ``t`` [s])."""
+        log = cls()
+        log._rows = list(rows)
+        return log
+
 
 class Controller(ABC):
     """A feedback law u = controller(t, x) for a robot's actuated joints [N m].

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..trajectory import Trajectory
 from .base import Controller
+from .schedule import LinearSchedule
 
 
 class Zero(Controller):
@@ -21,6 +22,18 @@ class Zero(Controller):
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         return np.zeros(self.nu)
+
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """No feedback, no feedforward, no log."""
+        n = len(t)
+        return LinearSchedule(
+            t=np.asarray(t, dtype=float),
+            u_ff=np.zeros((n, self.nu)),
+            x_ref=np.zeros((n, 0)),
+            K=np.zeros((n, self.nu, 0)),
+            wrap=np.zeros(n, dtype=bool),
+            log_rows=None,
+        )
 
 
 class FeedforwardReplay(Controller):
@@ -36,6 +49,16 @@ class FeedforwardReplay(Controller):
         u = self.trajectory.u_at(t)
         self.log.append(t, u=u.tolist())
         return u
+
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """The plan's u at the control samples t [s], no feedback."""
+        t = np.asarray(t, dtype=float)
+        u_ff = self.trajectory.us_at(t)
+        n, nu = u_ff.shape
+        nx = self.trajectory.state_pp.c.shape[-1]
+        return LinearSchedule(
+            t=t, u_ff=u_ff, x_ref=np.zeros((n, nx)), K=np.zeros((n, nu, nx)), wrap=np.zeros(n, dtype=bool)
+        )
 
 
 class PDFeedforward(Controller):
@@ -66,3 +89,18 @@ class PDFeedforward(Controller):
         u = u_ff + self.kp * e_q + self.kd * e_v
         self.log.append(t, u=u.tolist())
         return u
+
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """The law at the control samples t [s] as u_ff - K (x - x_ref): K holds kp and kd in the
+        actuated joints' columns (so the compiled loop's u differs from a call by rounding only)."""
+        t = np.asarray(t, dtype=float)
+        traj = self.trajectory
+        x_ref = traj.states_at(t)
+        u_ff = traj.us_at(t)
+        u_ff[t > traj.tf] = 0.0
+        n, nx = x_ref.shape
+        nq, m = nx // 2, len(self.act)
+        K = np.zeros((n, m, nx))
+        K[:, np.arange(m), self.act] = self.kp
+        K[:, np.arange(m), nq + self.act] = self.kd
+        return LinearSchedule(t=t, u_ff=u_ff, x_ref=x_ref, K=K, wrap=np.zeros(n, dtype=bool))

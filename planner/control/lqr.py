@@ -19,6 +19,7 @@ from ..ocp.integrators import rk4
 from ..robot import Robot
 from ..trajectory import Trajectory
 from .base import Controller, wrap_angles
+from .schedule import LinearSchedule
 
 
 def linearization(robot: Robot):
@@ -120,6 +121,10 @@ class LQR(Controller):
         self.log.append(t, u=u.tolist())
         return u
 
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """The law at the control samples t [s]: one gain, angle errors wrapped."""
+        return LinearSchedule.constant(t, self.u_eq, self.x_eq, self.K, wrap=True)
+
 
 class TVLQR(Controller):
     """Time-varying LQR along a trajectory, handing over to an LQR at its final equilibrium.
@@ -219,6 +224,45 @@ class TVLQR(Controller):
         u = u_ff - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="tvlqr", error=float(np.linalg.norm(e)))
         return u
+
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """The law at the control samples t [s], sampled as :meth:`__call__` samples it (the same
+        reference polynomials, gains and hand-over to the final LQR after the plan's end)."""
+        t = np.asarray(t, dtype=float)
+        traj = self.trajectory
+        after = t > traj.tf
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1)
+        K, x_ref, u_ff = self.K[k], traj.states_at(t), traj.us_at(t)
+        if self._u_hold is not None:
+            u_ff[after] = self._u_hold
+        wrap = np.zeros(len(t), dtype=bool)
+        if self.final is not None:
+            K[after], x_ref[after], u_ff[after], wrap[after] = (
+                self.final.K,
+                self.final.x_eq,
+                self.final.u_eq,
+                True,
+            )
+        final = self.final
+
+        def rows(ts: np.ndarray, measured: np.ndarray, u: np.ndarray) -> list[dict]:
+            n = len(ts)
+            error = np.sqrt(np.sum((measured - x_ref[:n]) ** 2, axis=1)).tolist()
+            lqr = (after[:n] & (final is not None)).tolist()
+            out = []
+            for ti, ui, ei, handed in zip(ts.tolist(), u.tolist(), error, lqr, strict=True):
+                out.append(
+                    {"t": ti, "u": ui, "mode": "lqr"}
+                    if handed
+                    else {"t": ti, "u": ui, "mode": "tvlqr", "error": ei}
+                )
+            if final is not None:  # what the final LQR's own calls log
+                final.log = type(final.log).of_rows(
+                    [{"t": r["t"], "u": r["u"]} for r in out if r["mode"] == "lqr"]
+                )
+            return out
+
+        return LinearSchedule(t=t, u_ff=u_ff, x_ref=x_ref, K=K, wrap=wrap, log_rows=rows)
 
 
 def parse_matrix(value, n: int, name: str) -> np.ndarray:

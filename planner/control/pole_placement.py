@@ -26,6 +26,7 @@ from ..robot import Robot
 from ..trajectory import Trajectory
 from .base import Controller, wrap_angles
 from .lqr import equilibrium_input, linearization, nearest_equilibrium
+from .schedule import LinearSchedule
 
 
 def ackermann(A: np.ndarray, B: np.ndarray, poles: Sequence[float]) -> np.ndarray:
@@ -86,3 +87,30 @@ class PolePlacement(Controller):
         u = traj.u_at(t) - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="track", gain=float(np.linalg.norm(self.K[k])))
         return u
+
+    def linear_schedule(self, t: np.ndarray) -> LinearSchedule:
+        """The law at the control samples t [s]: the frozen gains along the reference (angle
+        errors wrapped), then the hold of the final equilibrium."""
+        t = np.asarray(t, dtype=float)
+        traj = self.trajectory
+        after = t > traj.tf
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1)
+        K, x_ref, u_ff = self.K[k], traj.states_at(t), traj.us_at(t)
+        K[after], x_ref[after], u_ff[after] = self.K_hold, self.hold, self.u_hold
+        norms = np.array([float(np.linalg.norm(g)) for g in self.K])[k]
+
+        def rows(ts: np.ndarray, measured: np.ndarray, u: np.ndarray) -> list[dict]:
+            out = []
+            for ti, ui, hold, gain in zip(
+                ts.tolist(), u.tolist(), after[: len(ts)].tolist(), norms[: len(ts)].tolist(), strict=True
+            ):
+                out.append(
+                    {"t": ti, "u": ui, "mode": "hold"}
+                    if hold
+                    else {"t": ti, "u": ui, "mode": "track", "gain": gain}
+                )
+            return out
+
+        return LinearSchedule(
+            t=t, u_ff=u_ff, x_ref=x_ref, K=K, wrap=np.ones(len(t), dtype=bool), log_rows=rows
+        )

@@ -1,5 +1,6 @@
 """Closed-loop simulation on the numeric Pinocchio plant."""
 
+from .compiled import simulate_batch
 from .perturbations import BodyScaling, Impulse, MeasurementNoise, Perturbations, TorqueNoise
 from .plant import Plant
 from .simulate import SimulationResult, energy_drift, simulate
@@ -14,4 +15,5 @@ __all__ = [
     "TorqueNoise",
     "energy_drift",
     "simulate",
+    "simulate_batch",
 ]

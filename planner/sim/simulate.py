@@ -70,48 +70,27 @@ def _plant(robot: Robot, perturbations: Perturbations):
     return compiled
 
 
-# Longer than 80 lines: the set-up of saturation, noise, delays, impulses and windows and the
-# loop that applies them in order; the compiled loop of the closed-loop speed issue replaces it.
-def simulate(
-    robot: Robot,
-    controller,
-    x0: np.ndarray,
-    duration: float,
-    *,
-    plant_dt: float = 1e-3,
-    control_dt: float | None = None,
-    perturbations: Perturbations | None = None,
-    method: str = "rk4",
-    seed: int = 0,
-    t0: float = 0.0,
-    max_state: float = 1e4,
-    rtol: float = 1e-10,
-) -> SimulationResult:
-    """Run ``controller`` on the numeric plant for ``duration`` [s] from ``x0``.
+def loop_grid(duration: float, plant_dt: float, control_dt: float | None) -> tuple[int, int]:
+    """(plant steps per control sample, plant steps) of a run of ``duration`` [s].
 
-    Args:
-        plant_dt: plant step [s] (RK4), or the output step of DOP853.
-        control_dt: controller period [s], a whole multiple of plant_dt (default: plant_dt).
-        method: ``rk4`` (fixed step) or ``dop853`` (adaptive, tolerance ``rtol``).
-        seed: seeds the measurement and torque noise.
-        max_state: |x| above this (or a NaN) stops the run with status ``diverged``.
+    Raises:
+        SimulationError: control_dt is not a whole multiple of plant_dt.
     """
-    perturbations = perturbations or Perturbations()
     control_dt = control_dt or plant_dt
     ratio = control_dt / plant_dt
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise SimulationError(
             f"control_dt ({control_dt} s) must be a whole multiple of plant_dt ({plant_dt} s)"
         )
-    if method not in ("rk4", "dop853"):
-        raise SimulationError(f"unknown integrator {method!r}; expected rk4 or dop853")
-    every = int(round(ratio))
-    steps = int(round(duration / plant_dt))
-    nq, nv, nu = robot.nq, robot.nv, robot.nu
-    names = robot.joint_names
-    rng = np.random.default_rng(seed)
-    plant = _plant(robot, perturbations)
+    return int(round(ratio)), int(round(duration / plant_dt))
 
+
+def loop_setup(robot: Robot, perturbations: Perturbations):
+    """The loop's perturbations as arrays, validated: (saturation limits [N m] (nu), measurement
+    noise amplitudes (nx) or None, impulses [(t_start, t_end, torque (nv))], torque-noise windows
+    [(t0, t1, amplitude, joint mask (nv))])."""
+    nq, nv = robot.nq, robot.nv
+    names = robot.joint_names
     limits = np.asarray(robot.effort_limit, dtype=float).copy()
     if perturbations.saturation is not None:
         for joint, value in perturbations.saturation.items():
@@ -119,6 +98,7 @@ def simulate(
                 raise SimulationError(f"saturation: '{joint}' is not an actuated joint {robot.actuated}")
             limits[robot.actuated.index(joint)] = value
     noise = perturbations.measurement_noise
+    amp = None
     if noise is not None:
         q_amp = np.broadcast_to(np.asarray(noise.q, dtype=float), (nq,))
         v_amp = np.broadcast_to(np.asarray(noise.v, dtype=float), (nv,))
@@ -137,7 +117,61 @@ def simulate(
                 raise SimulationError(f"torque noise: unknown joint '{j}'")
             mask[names.index(j)] = 1.0
         windows.append((w.t0, w.t1, w.amplitude, mask))
+    return limits, amp, impulses, windows
 
+
+# Longer than 80 lines: the loop that applies saturation, noise, delays, impulses and windows in
+# order; controllers with a linear_schedule take the compiled loop of .compiled instead.
+def simulate(
+    robot: Robot,
+    controller,
+    x0: np.ndarray,
+    duration: float,
+    *,
+    plant_dt: float = 1e-3,
+    control_dt: float | None = None,
+    perturbations: Perturbations | None = None,
+    method: str = "rk4",
+    seed: int = 0,
+    t0: float = 0.0,
+    max_state: float = 1e4,
+    rtol: float = 1e-10,
+    compiled: bool | None = None,
+) -> SimulationResult:
+    """Run ``controller`` on the numeric plant for ``duration`` [s] from ``x0``.
+
+    Args:
+        plant_dt: plant step [s] (RK4), or the output step of DOP853.
+        control_dt: controller period [s], a whole multiple of plant_dt (default: plant_dt).
+        method: ``rk4`` (fixed step) or ``dop853`` (adaptive, tolerance ``rtol``).
+        seed: seeds the measurement and torque noise.
+        max_state: |x| above this (or a NaN) stops the run with status ``diverged``.
+        compiled: step the loop in C++ (:mod:`.compiled`); default (None): where the controller
+            is a schedule of linear feedback (``linear_schedule``) and the integrator rk4.
+            ``False`` forces the Python loop; ``True`` raises SimulationError where it cannot.
+    """
+    perturbations = perturbations or Perturbations()
+    if method not in ("rk4", "dop853"):
+        raise SimulationError(f"unknown integrator {method!r}; expected rk4 or dop853")
+    every, steps = loop_grid(duration, plant_dt, control_dt)
+    if compiled or compiled is None:
+        from .compiled import has_linear_schedule, simulate_compiled
+
+        if has_linear_schedule(controller) and method == "rk4":
+            return simulate_compiled(
+                robot, controller, x0, t0, plant_dt, every, steps, perturbations, seed, max_state, duration
+            )
+        if compiled:
+            raise SimulationError(
+                f"compiled=True: the controller {type(controller).__name__} is not a schedule of linear "
+                f"feedback (no linear_schedule) or the integrator {method!r} is not rk4"
+            )
+    nv, nu = robot.nv, robot.nu
+    rng = np.random.default_rng(seed)
+    plant = _plant(robot, perturbations)
+
+    limits, amp, impulses, windows = loop_setup(robot, perturbations)
+    noise = perturbations.measurement_noise
     x = np.asarray(x0, dtype=float).copy()
     controller.reset(t0, x.copy())
     queue: deque = deque([np.zeros(nu)] * perturbations.delay)
@@ -215,14 +249,16 @@ def simulate(
     )
 
 
-def _closed_loop_trajectory(robot: Robot, plant, t, x, u) -> Trajectory:
+def _closed_loop_trajectory(robot: Robot, plant, t, x, u, acc=None) -> Trajectory:
+    """The run as a Trajectory; acc [rad/s^2] (rows) = the plant's ddq at (x, u), computed here
+    when not given. tau = B u + tau_passive of the robot's own model (not the perturbed one)."""
     nq = robot.nq
+    if acc is None:
+        acc = np.array([np.asarray(plant.xdot(xi, ui))[nq:] for xi, ui in zip(x, u, strict=True)])
     if len(t) < 2:
         t = np.array([t[0], t[0] + 1e-9])
-        x = np.vstack([x[0], x[0]])
-        u = np.vstack([u[0], u[0]])
-    acc = np.array([np.asarray(plant.xdot(xi, ui))[nq:] for xi, ui in zip(x, u)])
-    tau = np.array([robot.B @ ui + robot.passive_torque_numeric(xi[:nq], xi[nq:]) for xi, ui in zip(x, u)])
+        x, u, acc = (np.vstack([m[0], m[0]]) for m in (x, u, acc))
+    tau = u @ robot.B.T + robot.passive_torque_numeric(x[:, :nq], x[:, nq:])
     return Trajectory.of_robot(
         robot, t, x[:, :nq], x[:, nq:], acc, u, tau=tau, passive_torque=False, control_hold=True
     )

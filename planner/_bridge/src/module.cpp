@@ -1,5 +1,6 @@
 // Python entry point of the bridge: URDF text in, serialized casadi.Function objects out.
 #include "bridge.hpp"
+#include "closed_loop.hpp"
 #include "plant.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
@@ -185,6 +186,50 @@ NB_MODULE(_core, m) {
       .def("rollout", &NumericPlant::rollout, nb::arg("x0"), nb::arg("K"), nb::arg("u0"), nb::arg("dt"),
            nb::arg("steps"), nb::arg("stop"), nb::arg("center"), nb::arg("tolerance"),
            nb::arg("energy_threshold"), nb::call_guard<nb::gil_scoped_release>());
+  nb::class_<LoopInputs>(m, "LoopInputs", "A closed loop of linear feedback sampled on its grids (see closed_loop.hpp).")
+      .def(nb::init<>())
+      .def_rw("x0", &LoopInputs::x0)
+      .def_rw("t0", &LoopInputs::t0)
+      .def_rw("dt", &LoopInputs::dt)
+      .def_rw("max_state", &LoopInputs::max_state)
+      .def_rw("steps", &LoopInputs::steps)
+      .def_rw("every", &LoopInputs::every)
+      .def_rw("delay", &LoopInputs::delay)
+      .def_rw("nq", &LoopInputs::nq)
+      .def_rw("u_ff", &LoopInputs::u_ff)
+      .def_rw("x_ref", &LoopInputs::x_ref)
+      .def_rw("K", &LoopInputs::K)
+      .def_rw("wrap", &LoopInputs::wrap)
+      .def_rw("limits", &LoopInputs::limits)
+      .def_rw("noise_amp", &LoopInputs::noise_amp)
+      .def_rw("noise_draw", &LoopInputs::noise_draw)
+      .def_rw("tau_noise", &LoopInputs::tau_noise)
+      .def_rw("impulse_window", &LoopInputs::impulse_window)
+      .def_rw("impulse_torque", &LoopInputs::impulse_torque);
+  nb::class_<LoopRun>(m, "LoopRun", "The outcome of a compiled closed loop (see closed_loop.hpp).")
+      .def_ro("t", &LoopRun::t)
+      .def_ro("x", &LoopRun::x)
+      .def_ro("applied", &LoopRun::applied)
+      .def_ro("acceleration", &LoopRun::acceleration)
+      .def_ro("measured", &LoopRun::measured)
+      .def_ro("commanded", &LoopRun::commanded)
+      .def_ro("samples", &LoopRun::samples)
+      .def_ro("diverged", &LoopRun::diverged);
+  m.def("run_linear_feedback_loop", &run_linear_feedback_loop, nb::arg("plant"), nb::arg("inputs"),
+        nb::call_guard<nb::gil_scoped_release>(),
+        "The closed loop of planner.sim.simulate under u = u_ff - K e, stepped in C++.");
+  m.def(
+      "run_linear_feedback_batch",
+      [](const std::vector<NumericPlant*>& plants, const std::vector<const LoopInputs*>& cases) {
+        if (plants.size() != cases.size())
+          throw std::invalid_argument("closed loop batch: one plant per case");
+        std::vector<LoopRun> runs;
+        runs.reserve(cases.size());
+        for (size_t i = 0; i < cases.size(); ++i) runs.push_back(run_linear_feedback_loop(*plants[i], *cases[i]));
+        return runs;
+      },
+      nb::arg("plants"), nb::arg("cases"), nb::call_guard<nb::gil_scoped_release>(),
+      "run_linear_feedback_loop over many cases in one call (one plant per case).");
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   m.attr("casadi_version") = CASADI_VERSION_STRING;
 }
