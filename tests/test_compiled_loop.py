@@ -243,7 +243,8 @@ def test_simulate_picks_the_loop_and_rejects_bad_input(acrobot, reference):
 def test_a_batch_equals_its_cases_run_one_by_one(acrobot, reference):
     """simulate_batch of 5 cases (their own start, body mass, noise seed) in one compiled call:
     each case equals the Python loop of that case to 1e-12; the cases differ from one another by
-    more than 1e-4, and a batch given the seeds in another order disagrees by more than 1e-6."""
+    more than 1e-4, and a batch given the seeds in another order disagrees by more than 1e-6. On
+    2 threads the batch is the same to the last bit."""
     make = _controllers(acrobot, reference)["tvlqr"]
     rng = np.random.default_rng(0)
     x0s = DOWN + rng.uniform(-0.05, 0.05, (5, 4))
@@ -259,6 +260,13 @@ def test_a_batch_equals_its_cases_run_one_by_one(acrobot, reference):
         python = simulate(acrobot, make(), x0, 1.5, control_dt=2e-3, perturbations=p, seed=s, compiled=False)
         assert run.seed == s and _gap(run, python) <= TOL
     assert min(np.max(np.abs(a.x - b.x)) for a, b in zip(runs[:-1], runs[1:], strict=True)) > 1e-4
+    threaded = simulate_batch(
+        acrobot, make(), x0s, 1.5, control_dt=2e-3, perturbations=cases, seeds=seeds, workers=2
+    )
+    assert all(
+        np.array_equal(a.x, b.x) and np.array_equal(a.applied, b.applied)
+        for a, b in zip(runs, threaded, strict=True)
+    )
     swapped = simulate_batch(
         acrobot, make(), x0s, 1.5, control_dt=2e-3, perturbations=cases, seeds=seeds[::-1]
     )

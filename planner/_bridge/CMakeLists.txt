@@ -60,7 +60,8 @@ target_compile_definitions(_core PRIVATE
 target_compile_options(_core PRIVATE -O1 -w)
 # The numeric plant and the compiled closed loop run per step: optimized.
 set_source_files_properties(src/plant.cpp src/closed_loop.cpp PROPERTIES COMPILE_OPTIONS "-O2")
-target_link_libraries(_core PRIVATE "${CASADI_LIB}" "${PINOCCHIO_PARSERS_LIB}" "${PINOCCHIO_DEFAULT_LIB}")
+find_package(Threads REQUIRED)  # the compiled closed loop's batches
+target_link_libraries(_core PRIVATE Threads::Threads "${CASADI_LIB}" "${PINOCCHIO_PARSERS_LIB}" "${PINOCCHIO_DEFAULT_LIB}")
 
 # Installed as <site-packages>/planner/_bridge/_core*.so, next to <site-packages>/casadi and
 # <site-packages>/cmeel.prefix/lib.

@@ -249,13 +249,12 @@ class TVLQR(Controller):
             n = len(ts)
             error = np.sqrt(np.sum((measured - x_ref[:n]) ** 2, axis=1)).tolist()
             lqr = (after[:n] & (final is not None)).tolist()
-            out = []
-            for ti, ui, ei, handed in zip(ts.tolist(), u.tolist(), error, lqr, strict=True):
-                out.append(
-                    {"t": ti, "u": ui, "mode": "lqr"}
-                    if handed
-                    else {"t": ti, "u": ui, "mode": "tvlqr", "error": ei}
-                )
+            out = [
+                {"t": ti, "u": ui, "mode": "lqr"}
+                if handed
+                else {"t": ti, "u": ui, "mode": "tvlqr", "error": ei}
+                for ti, ui, ei, handed in zip(ts.tolist(), u.tolist(), error, lqr, strict=True)
+            ]
             if final is not None:  # what the final LQR's own calls log
                 final.log = type(final.log).of_rows(
                     [{"t": r["t"], "u": r["u"]} for r in out if r["mode"] == "lqr"]

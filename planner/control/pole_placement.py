@@ -100,16 +100,15 @@ class PolePlacement(Controller):
         norms = np.array([float(np.linalg.norm(g)) for g in self.K])[k]
 
         def rows(ts: np.ndarray, measured: np.ndarray, u: np.ndarray) -> list[dict]:
-            out = []
-            for ti, ui, hold, gain in zip(
-                ts.tolist(), u.tolist(), after[: len(ts)].tolist(), norms[: len(ts)].tolist(), strict=True
-            ):
-                out.append(
-                    {"t": ti, "u": ui, "mode": "hold"}
-                    if hold
-                    else {"t": ti, "u": ui, "mode": "track", "gain": gain}
+            n = len(ts)
+            return [
+                {"t": ti, "u": ui, "mode": "hold"}
+                if hold
+                else {"t": ti, "u": ui, "mode": "track", "gain": gain}
+                for ti, ui, hold, gain in zip(
+                    ts.tolist(), u.tolist(), after[:n].tolist(), norms[:n].tolist(), strict=True
                 )
-            return out
+            ]
 
         return LinearSchedule(
             t=t, u_ff=u_ff, x_ref=x_ref, K=K, wrap=np.ones(len(t), dtype=bool), log_rows=rows

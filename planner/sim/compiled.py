@@ -190,6 +190,7 @@ def simulate_batch(
     seeds: Sequence[int] | np.ndarray = (0,),
     t0: float = 0.0,
     max_state: float = 1e4,
+    workers: int = 1,
 ) -> list:
     """Many runs of one study, the cases given as arrays: case i starts from ``x0[i]`` (or the
     one x0 (nx) for all), with ``perturbations[i]`` (or the one for all) and ``seeds[i]``.
@@ -199,7 +200,8 @@ def simulate_batch(
     :func:`.simulate.simulate` of its case to rounding); other controllers run case by case
     through the Python loop. The schedule is the controller's after ``reset(t0, x0[0])`` (the
     schedules of linear feedback do not depend on the start). Returns one SimulationResult per
-    case (rk4 plant).
+    case (rk4 plant). ``workers``: threads the compiled cases spread over (each case on its own
+    plant; the results do not depend on it).
     """
     from .._bridge import _extension
     from .simulate import _plant, loop_grid, simulate
@@ -244,7 +246,7 @@ def simulate_batch(
         for x, p, s in zip(x0s, cases, seeds, strict=True)
     ]
     try:
-        runs = _extension().run_linear_feedback_batch(plants, inputs)
+        runs = _extension().run_linear_feedback_batch(plants, inputs, int(workers))
     except ValueError as exc:
         raise SimulationError(str(exc)) from None
     return [

@@ -3,6 +3,10 @@
 #include "closed_loop.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <set>
+#include <thread>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -53,7 +57,8 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
   run.measured.resize(n_c, nx);
   run.commanded.resize(n_c, nu);
   Eigen::VectorXd x = in.x0, u = Eigen::VectorXd::Zero(nu), tau_noise = Eigen::VectorXd::Zero(nv);
-  Eigen::VectorXd measured(nx), e(nx), command(nu), tau_extra(nv);
+  Eigen::VectorXd measured(nx), e(nx), command(nu), tau_extra(nv), x_next(nx);
+  run.acceleration.resize(in.steps + 1, nv);
   run.t[0] = in.t0;
   run.x.row(0) = x.transpose();
   long k = 0, rows = 1, j = 0;
@@ -87,7 +92,13 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
     for (Eigen::Index i = 0; i < m; ++i)
       if (in.impulse_window(i, 0) <= t && t < in.impulse_window(i, 1))
         tau_extra = tau_extra + in.impulse_torque.row(i).transpose();
-    x = plant.step(x, u, tau_extra, in.dt);
+    plant.step_into(x, u, tau_extra, in.dt, x_next);
+    // the trajectory's ddq at (x, u) without extra torques: the step's first stage where none act
+    if ((tau_extra.array() == 0).all())
+      run.acceleration.row(k) = plant.rate().tail(nv).transpose();
+    else
+      run.acceleration.row(k) = plant.xdot(x, u).tail(nv).transpose();
+    x.swap(x_next);
     run.applied.row(k) = u.transpose();
     run.t[k + 1] = t + in.dt;
     run.x.row(k + 1) = x.transpose();
@@ -104,10 +115,36 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
   run.applied.conservativeResize(rows, nu);
   run.measured.conservativeResize(j, nx);
   run.commanded.conservativeResize(j, nu);
-  run.acceleration.resize(rows, nv);
-  for (long r = 0; r < rows; ++r)
-    run.acceleration.row(r) = plant.xdot(run.x.row(r).transpose(), run.applied.row(r).transpose()).tail(nv).transpose();
+  run.acceleration.row(rows - 1) = plant.xdot(x, u).tail(nv).transpose();
+  run.acceleration.conservativeResize(rows, nv);
   return run;
+}
+
+std::vector<LoopRun> run_linear_feedback_batch(const std::vector<NumericPlant*>& plants,
+                                               const std::vector<const LoopInputs*>& cases, int workers) {
+  check(plants.size() == cases.size(), "batch: one plant per case");
+  check(std::set<NumericPlant*>(plants.begin(), plants.end()).size() == plants.size(),
+        "batch: every case needs its own plant");
+  std::vector<LoopRun> runs(cases.size());
+  std::vector<std::exception_ptr> errors(cases.size());
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i = next++; i < cases.size(); i = next++) {
+      try {
+        runs[i] = run_linear_feedback_loop(*plants[i], *cases[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  const int n = std::max(1, std::min<int>(workers, static_cast<int>(cases.size())));
+  std::vector<std::thread> threads;
+  for (int w = 1; w < n; ++w) threads.emplace_back(work);
+  work();
+  for (auto& t : threads) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return runs;
 }
 
 }  // namespace planner_bridge

@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace planner_bridge {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -42,5 +44,10 @@ struct LoopRun {
 /// The closed loop of planner.sim.simulate (RK4 plant, zero-order hold, saturation, delay,
 /// measurement and torque noise, impulses) with u = u_ff - K e, stepped in C++.
 LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in);
+
+/// The loop over many cases, case i on plants[i] (distinct plants: each holds its own Pinocchio
+/// data), spread over `workers` threads; the runs in the cases' order.
+std::vector<LoopRun> run_linear_feedback_batch(const std::vector<NumericPlant*>& plants,
+                                               const std::vector<const LoopInputs*>& cases, int workers);
 
 }  // namespace planner_bridge

@@ -220,16 +220,11 @@ NB_MODULE(_core, m) {
         "The closed loop of planner.sim.simulate under u = u_ff - K e, stepped in C++.");
   m.def(
       "run_linear_feedback_batch",
-      [](const std::vector<NumericPlant*>& plants, const std::vector<const LoopInputs*>& cases) {
-        if (plants.size() != cases.size())
-          throw std::invalid_argument("closed loop batch: one plant per case");
-        std::vector<LoopRun> runs;
-        runs.reserve(cases.size());
-        for (size_t i = 0; i < cases.size(); ++i) runs.push_back(run_linear_feedback_loop(*plants[i], *cases[i]));
-        return runs;
+      [](const std::vector<NumericPlant*>& plants, const std::vector<const LoopInputs*>& cases, int workers) {
+        return run_linear_feedback_batch(plants, cases, workers);
       },
-      nb::arg("plants"), nb::arg("cases"), nb::call_guard<nb::gil_scoped_release>(),
-      "run_linear_feedback_loop over many cases in one call (one plant per case).");
+      nb::arg("plants"), nb::arg("cases"), nb::arg("workers") = 1, nb::call_guard<nb::gil_scoped_release>(),
+      "run_linear_feedback_loop over many cases in one call (one plant per case), on `workers` threads.");
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   m.attr("casadi_version") = CASADI_VERSION_STRING;
 }

@@ -13,6 +13,19 @@
 
 namespace planner_bridge {
 
+namespace {
+// RK4 of x' = f(x) over dt for the rollouts under a feedback evaluated in every stage (the
+// same stages as NumericPlant::step_into).
+template <typename F>
+Eigen::VectorXd rk4_step(const F& f, const Eigen::VectorXd& x, double dt) {
+  const Eigen::VectorXd k1 = f(x);
+  const Eigen::VectorXd k2 = f(x + 0.5 * dt * k1);
+  const Eigen::VectorXd k3 = f(x + 0.5 * dt * k2);
+  const Eigen::VectorXd k4 = f(x + dt * k3);
+  return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+}  // namespace
+
 NumericPlant::NumericPlant(const std::string& urdf_xml, const std::vector<double>& gravity,
                            const std::vector<double>& armature, const std::vector<double>& stiffness,
                            const std::vector<double>& rest, const std::vector<double>& damping,
@@ -59,30 +72,46 @@ Eigen::VectorXd NumericPlant::xdot_extra(const Eigen::VectorXd& x, const Eigen::
   const Eigen::Index n = model_.nv;
   if (x.size() != 2 * n || u.size() != nu_ || tau_extra.size() != n)
     throw std::invalid_argument("xdot: x (2 nv), u (nu) or tau_extra (nv) has the wrong size");
-  const auto q = x.head(n), v = x.tail(n);
-  Eigen::VectorXd tau = B_ * u + tau_extra - k_.cwiseProduct(q - rest_) - d_.cwiseProduct(v);
-  for (Eigen::Index i = 0; i < n; ++i) tau[i] -= fc_[i] * std::tanh(s_[i] * v[i]);
   Eigen::VectorXd out(2 * n);
-  out.head(n) = v;
-  out.tail(n) = pinocchio::aba(model_, data_, q, v, tau);
+  xdot_into(x, u, tau_extra, out);
   return out;
 }
 
-namespace {
-// One classical RK4 step of x' = f(x) over dt (the only RK4 of the numeric plant).
-template <typename F>
-Eigen::VectorXd rk4_step(const F& f, const Eigen::VectorXd& x, double dt) {
-  const Eigen::VectorXd k1 = f(x);
-  const Eigen::VectorXd k2 = f(x + 0.5 * dt * k1);
-  const Eigen::VectorXd k3 = f(x + 0.5 * dt * k2);
-  const Eigen::VectorXd k4 = f(x + dt * k3);
-  return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+// The one evaluation of x' (sizes checked by the callers); out must not alias x.
+void NumericPlant::xdot_into(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& tau_extra,
+                             Eigen::VectorXd& out) {
+  const Eigen::Index n = model_.nv;
+  const auto q = x.head(n), v = x.tail(n);
+  bu_.noalias() = B_ * u;
+  tau_ = bu_ + tau_extra - k_.cwiseProduct(q - rest_) - d_.cwiseProduct(v);
+  for (Eigen::Index i = 0; i < n; ++i) tau_[i] -= fc_[i] * std::tanh(s_[i] * v[i]);
+  out.resize(2 * n);
+  out.head(n) = v;
+  out.tail(n) = pinocchio::aba(model_, data_, q, v, tau_);
 }
-}  // namespace
+
+// One classical RK4 step of x' = f(x) over dt (the only RK4 of the numeric plant), in the
+// plant's work vectors; k1 = f(x) stays in k1_.
+void NumericPlant::step_into(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& tau_extra,
+                             double dt, Eigen::VectorXd& out) {
+  xdot_into(x, u, tau_extra, k1_);
+  stage_ = x + 0.5 * dt * k1_;
+  xdot_into(stage_, u, tau_extra, k2_);
+  stage_ = x + 0.5 * dt * k2_;
+  xdot_into(stage_, u, tau_extra, k3_);
+  stage_ = x + dt * k3_;
+  xdot_into(stage_, u, tau_extra, k4_);
+  out = x + (dt / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+}
 
 Eigen::VectorXd NumericPlant::step(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                    const Eigen::VectorXd& tau_extra, double dt) {
-  return rk4_step([&](const Eigen::VectorXd& z) { return xdot_extra(z, u, tau_extra); }, x, dt);
+  const Eigen::Index n = model_.nv;
+  if (x.size() != 2 * n || u.size() != nu_ || tau_extra.size() != n)
+    throw std::invalid_argument("step: x (2 nv), u (nu) or tau_extra (nv) has the wrong size");
+  Eigen::VectorXd out(2 * n);
+  step_into(x, u, tau_extra, dt, out);
+  return out;
 }
 
 void NumericPlant::set_inertial_parameters(const Eigen::VectorXd& theta) {

@@ -26,6 +26,12 @@ class NumericPlant {
   Eigen::VectorXd step(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& tau_extra,
                        double dt);
 
+  /// step() into out (not aliasing x), without allocating; afterwards rate() is x' at x.
+  void step_into(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& tau_extra, double dt,
+                 Eigen::VectorXd& out);
+  /// x' at the x of the last step_into (its first RK4 stage).
+  const Eigen::VectorXd& rate() const { return k1_; }
+
   /// Replace every body's inertia by Inertia::FromDynamicParameters of its 10 parameters.
   void set_inertial_parameters(const Eigen::VectorXd& theta);
 
@@ -44,11 +50,15 @@ class NumericPlant {
   bool inside(const Eigen::VectorXd& x, const Eigen::VectorXd& center, const Eigen::VectorXd& tolerance,
               bool angles_only) const;
 
+  void xdot_into(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& tau_extra,
+                 Eigen::VectorXd& out);
+
   pinocchio::Model model_;
   pinocchio::Data data_;
   Eigen::VectorXd k_, rest_, d_, fc_, s_;
   Eigen::MatrixXd B_;
   int nu_ = 0;
+  Eigen::VectorXd bu_, tau_, k1_, k2_, k3_, k4_, stage_;  // work vectors of xdot_into / step_into
 };
 
 }  // namespace planner_bridge
