@@ -15,7 +15,8 @@ once here (not timed) as its verify section says. First table, the Python loop
 Second table, in the same run: the compiled loop (``simulate``'s default for TVLQR: the schedule
 sampled once, the loop in C++) against the Python loop, and a batch of ``--cases`` 10 s runs
 (masses of both links scaled by 0.9 to 1.1, Gaussian measurement noise, a seed each) in one
-``simulate_batch`` call, its real-time factor summed over the cases (cases x 10 s / wall time).
+``simulate_batch`` call, its real-time factor summed over the cases (cases x 10 s / wall time),
+on 1 and 2 threads, and on 2 threads without the controller logs (``log=False``).
 The batch's Python figure is ``--python-cases`` of its cases run one by one through the Python
 loop, scaled to the batch (the full Python batch would take minutes).
 """
@@ -98,13 +99,17 @@ def main() -> None:
         for row in scales
     ]
     seeds = np.arange(args.cases)
-    batch_times, ok = [], 0
-    for _ in range(max(1, args.repeat // 2)):
-        t0 = time.perf_counter()
-        runs = simulate_batch(robot, controller, x0, 10.0, perturbations=cases, seeds=seeds)
-        batch_times.append(time.perf_counter() - t0)
-        ok = sum(r.ok for r in runs)
-    batch = float(np.median(batch_times))
+    batch, ok = {}, {}
+    configs = [(1, True), (2, True), (2, False)]  # (threads, controller log)
+    for workers, log in configs:
+        samples = []
+        for _ in range(max(1, args.repeat // 2)):
+            t0 = time.perf_counter()
+            runs = simulate_batch(
+                robot, controller, x0, 10.0, perturbations=cases, seeds=seeds, workers=workers, log=log
+            )
+            samples.append(time.perf_counter() - t0)
+        batch[workers, log], ok[workers, log] = float(np.median(samples)), sum(r.ok for r in runs)
     k = min(args.python_cases, args.cases)
     t0 = time.perf_counter()
     for p, s in zip(cases[:k], seeds[:k], strict=True):
@@ -127,15 +132,19 @@ def main() -> None:
                 f"{10.0 / total:.1f}x",
                 f"{10.0 / compiled:.0f}x",
                 f"{total / compiled:.0f}x",
-            ],
+            ]
+        ]
+        + [
             [
-                f"batch of {args.cases} x 10 s TVLQR, masses x U(0.9, 1.1), noise ({ok} ok)",
+                f"batch of {args.cases} x 10 s TVLQR, masses x U(0.9, 1.1), noise, {w} thread{'s' * (w > 1)}"
+                f"{'' if log else ', no controller log'} ({ok[w, log]} ok)",
                 f"{python_batch:.1f} (from {k} cases)",
-                f"{batch:.3f}",
+                f"{batch[w, log]:.3f}",
                 f"{10.0 * args.cases / python_batch:.1f}x summed",
-                f"{10.0 * args.cases / batch:.0f}x summed",
-                f"{python_batch / batch:.0f}x",
-            ],
+                f"{10.0 * args.cases / batch[w, log]:.0f}x summed",
+                f"{python_batch / batch[w, log]:.0f}x",
+            ]
+            for w, log in configs
         ],
     )
 

@@ -244,7 +244,7 @@ def test_a_batch_equals_its_cases_run_one_by_one(acrobot, reference):
     """simulate_batch of 5 cases (their own start, body mass, noise seed) in one compiled call:
     each case equals the Python loop of that case to 1e-12; the cases differ from one another by
     more than 1e-4, and a batch given the seeds in another order disagrees by more than 1e-6. On
-    2 threads the batch is the same to the last bit."""
+    2 threads the batch is the same to the last bit; with log=False the same runs without logs."""
     make = _controllers(acrobot, reference)["tvlqr"]
     rng = np.random.default_rng(0)
     x0s = DOWN + rng.uniform(-0.05, 0.05, (5, 4))
@@ -267,6 +267,11 @@ def test_a_batch_equals_its_cases_run_one_by_one(acrobot, reference):
         np.array_equal(a.x, b.x) and np.array_equal(a.applied, b.applied)
         for a, b in zip(runs, threaded, strict=True)
     )
+    bare = simulate_batch(
+        acrobot, make(), x0s, 1.5, control_dt=2e-3, perturbations=cases, seeds=seeds, log=False
+    )
+    assert all(b.controller_log == [] and np.array_equal(a.x, b.x) for a, b in zip(runs, bare, strict=True))
+    assert len(runs[0].controller_log) == 750
     swapped = simulate_batch(
         acrobot, make(), x0s, 1.5, control_dt=2e-3, perturbations=cases, seeds=seeds[::-1]
     )

@@ -119,7 +119,7 @@ def control_times(t0: float, plant_dt: float, every: int, steps: int) -> np.ndar
     return t0 + np.arange(0, steps, every) * plant_dt
 
 
-def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state, duration, seed):
+def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state, duration, seed, log=True):
     from ..control.base import ControllerLog
     from .simulate import SimulationResult, _closed_loop_trajectory
 
@@ -133,8 +133,10 @@ def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state,
     samples = int(run.samples)
     t_control = schedule.t[:samples]
     measured, commanded = np.array(run.measured), np.array(run.commanded)
-    if schedule.log_rows is not None:
-        controller.log = ControllerLog.of_rows(schedule.log_rows(t_control, measured, commanded))
+    rows = []
+    if log and schedule.log_rows is not None:
+        rows = schedule.log_rows(t_control, measured, commanded)
+        controller.log = ControllerLog.of_rows(rows)
     return SimulationResult(
         trajectory=_closed_loop_trajectory(robot, plant, t, x, applied, acc),
         t=t,
@@ -145,7 +147,7 @@ def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state,
         applied=applied,
         status=status,
         message=message,
-        controller_log=controller.log.rows() if hasattr(controller, "log") else [],
+        controller_log=list(rows),
         seed=seed,
     )
 
@@ -191,6 +193,7 @@ def simulate_batch(
     t0: float = 0.0,
     max_state: float = 1e4,
     workers: int = 1,
+    log: bool = True,
 ) -> list:
     """Many runs of one study, the cases given as arrays: case i starts from ``x0[i]`` (or the
     one x0 (nx) for all), with ``perturbations[i]`` (or the one for all) and ``seeds[i]``.
@@ -201,7 +204,8 @@ def simulate_batch(
     through the Python loop. The schedule is the controller's after ``reset(t0, x0[0])`` (the
     schedules of linear feedback do not depend on the start). Returns one SimulationResult per
     case (rk4 plant). ``workers``: threads the compiled cases spread over (each case on its own
-    plant; the results do not depend on it).
+    plant; the results do not depend on it). ``log=False`` leaves the results' controller logs
+    empty: building them is most of the Python left per case (a row per control sample).
     """
     from .._bridge import _extension
     from .simulate import _plant, loop_grid, simulate
@@ -250,6 +254,6 @@ def simulate_batch(
     except ValueError as exc:
         raise SimulationError(str(exc)) from None
     return [
-        _result(robot, controller, schedule, plant, run, plant_dt, max_state, duration, int(s))
+        _result(robot, controller, schedule, plant, run, plant_dt, max_state, duration, int(s), log)
         for plant, run, s in zip(plants, runs, seeds, strict=True)
     ]
