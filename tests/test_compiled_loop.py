@@ -184,7 +184,7 @@ def test_a_damaged_run_disagrees(acrobot, reference, monkeypatch):
 def test_divergence_stops_both_loops_alike():
     """A destabilizing gain (LQR at the hanging rest with its sign flipped): both loops stop with
     status diverged at the same step, the same message and states within 1e-12 (relative to
-    max_state = 1e2)."""
+    max_state = 1e2); a max_state of 2e2 stops at another step (the check can fail)."""
     robot = robots.load("spong_acrobot", effort_limit={"joint2": 1e3})
 
     def make():
@@ -196,6 +196,8 @@ def test_divergence_stops_both_loops_alike():
     assert compiled.status == python.status == "diverged" and compiled.message == python.message
     assert compiled.x.shape == python.x.shape and compiled.t[-1] < 5.0
     assert np.max(np.abs(compiled.x - python.x)) <= 1e-12 * 1e2
+    later = simulate(robot, make(), DOWN + np.array([0.01, 0, 0, 0]), 5.0, max_state=2e2)
+    assert later.status == "diverged" and later.x.shape != python.x.shape  # the check sees the step
 
 
 def test_states_at_equals_state_at_to_the_last_bit(reference):
@@ -209,7 +211,7 @@ def test_states_at_equals_state_at_to_the_last_bit(reference):
     assert not np.array_equal(reference.states_at(inside + 1e-9), [reference.state_at(ti) for ti in inside])
 
 
-def test_simulate_picks_the_loop_and_rejects_bad_input(acrobot, reference):
+def test_simulate_picks_the_loop_and_rejects_bad_input(acrobot, reference, monkeypatch):
     """simulate uses the compiled loop by default for a schedule of linear feedback (its calls
     are not made), the Python loop for Python controllers and for subclasses that change the
     law; compiled=True where it cannot, or a schedule of the wrong shape, is a SimulationError."""
@@ -222,6 +224,15 @@ def test_simulate_picks_the_loop_and_rejects_bad_input(acrobot, reference):
 
     assert has_linear_schedule(LQR(acrobot, DOWN)) and not has_linear_schedule(Counted(acrobot, DOWN))
     assert not has_linear_schedule(Sine())
+
+    def refuse(self, t, x):
+        raise AssertionError("called")
+
+    monkeypatch.setattr(LQR, "__call__", refuse)
+    assert simulate(acrobot, LQR(acrobot, DOWN), DOWN, 0.1).ok  # no call made
+    with pytest.raises(AssertionError, match="called"):
+        simulate(acrobot, LQR(acrobot, DOWN), DOWN, 0.1, compiled=False)
+    monkeypatch.undo()
     simulate(acrobot, Counted(acrobot, DOWN), DOWN, 0.1)
     assert len(calls) == 100
     with pytest.raises(SimulationError, match="not a schedule of linear feedback"):
