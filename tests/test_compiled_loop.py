@@ -289,3 +289,32 @@ def test_a_batch_equals_its_cases_run_one_by_one(acrobot, reference):
     assert np.max(np.abs(swapped[0].x - runs[0].x)) > 1e-6
     with pytest.raises(SimulationError, match="numbers of cases"):
         simulate_batch(acrobot, make(), x0s, 1.0, perturbations=cases[:4], seeds=seeds)
+
+
+def test_a_two_input_robot_agrees_too():
+    """The planar PAA (2 inputs, 6 states, damped) under u = -K x with PD-shaped gains on its
+    actuated joints, uniform noise and a one-sample delay, 2 s: the loops agree to 1e-12; a gain
+    one sample late (delay 2) disagrees by more than 1e-6. (numpy's 2 x 6 product K @ e sums in
+    its BLAS kernel's order: with a dense gain the loops differ at the rounding of K e, amplified
+    by the run; see the README.)"""
+    robot = robots.load("planar_paa", damping=0.05)
+    act, nq = np.asarray(robot.actuated_v), robot.nq
+    K = np.zeros((robot.nu, robot.nx))
+    K[np.arange(2), act] = [20.0, 10.0]
+    K[np.arange(2), nq + act] = [2.0, 1.0]
+
+    def make():
+        return LQR(robot, np.zeros(robot.nx), K=K)
+
+    noise = MeasurementNoise("uniform", q=0.01)
+    p = Perturbations(measurement_noise=noise, delay=1)
+    compiled, python = _both(robot, make, np.full(robot.nx, 0.1), 2.0, perturbations=p)
+    assert compiled.ok and _gap(compiled, python) <= TOL
+    late = simulate(
+        robot,
+        make(),
+        np.full(robot.nx, 0.1),
+        2.0,
+        perturbations=Perturbations(measurement_noise=noise, delay=2),
+    )
+    assert np.max(np.abs(late.x - python.x)) > 1e-6
