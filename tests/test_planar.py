@@ -146,6 +146,7 @@ def test_book_4_2_staged_controller_converges_to_the_targets(acrobot):
     assert row.time_to_target == pytest.approx(11.11, abs=0.05)  # within 1 mm of the end point
 
 
+@pytest.mark.slow  # a book reproduction of 30-40 s: make test-fast stays under 3 minutes
 def test_book_4_3_staged_controller_reaches_the_end_point_with_our_targets_not_the_books(paa, paa_targets):
     """4.3 in the Pinocchio plant (two stages, thresholds 0.001, lambda = 1.9): our targets put
     the end point within 1e-3 m of (1.7, -1.2); the printed targets land about 0.44 m off.
@@ -161,6 +162,7 @@ def test_book_4_3_staged_controller_reaches_the_end_point_with_our_targets_not_t
     assert book.momentum_drift < 1e-9
 
 
+@pytest.mark.slow  # a book reproduction of 30-40 s: make test-fast stays under 3 minutes
 def test_book_4_4_two_stage_scheme_for_a_pa3():
     """4.4 (n = 4): stage 1 moves joints 2 and 3 together (joint 4 held), stage 2 the virtual
     Acrobot's joint 4. q1mid from the stage-1 motion matches the simulated q1 at the switch

@@ -113,6 +113,7 @@ def test_old_import_paths_work_with_a_deprecation_warning(old, name, new):
     assert value is expected
 
 
+@pytest.mark.slow  # two full solves (20-30 s): make test-fast stays under 3 minutes
 def test_the_rewinding_provider_returns_its_torque_bound_instead_of_changing_the_ocp():
     """The rewinding guess of book 3.2 bounds |u| by its own peak: the provider returns the bound;
     the task it was given keeps its OCP bounds."""

@@ -145,6 +145,7 @@ def test_mcap_round_trip_and_metadata(tiny, tmp_path):
         assert summary.statistics.message_count == 2 * len(times)
 
 
+@pytest.mark.slow  # two full solves (20-30 s): make test-fast stays under 3 minutes
 def test_same_problem_gives_byte_identical_csv(tmp_path, capsys):
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(TINY))
