@@ -266,9 +266,9 @@ class OCPSolver:
     def _without_empty_phases(
         self, solution: OCPSolution, groups: np.ndarray, steps: list[Step]
     ) -> tuple[OCPSolution, np.ndarray | None]:
-        """The phase solution with the intervals its solve shrank to nothing (a switch interval
-        whose phase vanished to its 1e-6 s bound, or below 1e-4 of the mean) removed and the rest re-solved (their
-        residual, a derivative over h, is meaningless)."""
+        """The phase solution with the intervals its solve shrank to nothing removed (a switch
+        interval whose phase vanished to its 1e-6 s bound, or below 1e-4 of the mean: their
+        residual, a derivative over h, is meaningless) and the rest re-solved."""
         h = np.diff(solution.breaks)
         keep = h > max(1e-4 * h.mean(), 2e-6)
         if keep.all():
