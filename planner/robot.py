@@ -593,6 +593,14 @@ class Robot:
             K[:, j] = (self.static_torque_numeric(q + dq) - self.static_torque_numeric(q - dq)) / (2 * h)
         return np.linalg.eigvals(np.linalg.solve(self.mass_matrix_numeric(q), 0.5 * (K + K.T))).real
 
+    def slowest_frequency(self, q: np.ndarray) -> float | None:
+        """omega_min [rad/s]: the slowest restoring small oscillation about ``q`` (the smallest
+        positive :meth:`small_oscillation_eigenvalues`, ignoring those below 1e-9 of the largest);
+        None when nothing restores the arm (no gravity or springs, or an unstable ``q``)."""
+        w2 = self.small_oscillation_eigenvalues(q)
+        w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
+        return None if len(w2) == 0 else math.sqrt(float(w2.min()))
+
     def mass_matrix_numeric(self, q: np.ndarray) -> np.ndarray:
         """Symmetric joint-space mass matrix M(q) [kg m^2], armature included."""
         M = pin.crba(self.model, self._data, q)

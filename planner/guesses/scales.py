@@ -52,9 +52,8 @@ class Scales:
 
 
 def _period(robot: Robot, q0: np.ndarray) -> float | None:
-    w2 = robot.small_oscillation_eigenvalues(q0)
-    w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
-    return None if len(w2) == 0 else float(2 * math.pi / math.sqrt(w2.min()))
+    omega = robot.slowest_frequency(q0)
+    return None if omega is None else float(2 * math.pi / omega)
 
 
 def robot_scales(task: TaskOCP, *, samples: int = 256, seed: int = 0) -> Scales:

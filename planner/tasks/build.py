@@ -6,7 +6,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -108,11 +107,10 @@ def variable_scales(robot: Robot, q0: np.ndarray, u_upper: np.ndarray) -> tuple[
     peak speed of a swing of about 2 rad at that period), else the smallest finite velocity limit,
     else 1 rad/s; each control its finite upper bound (effort limit), else 1."""
     nq = robot.nq
-    w2 = robot.small_oscillation_eigenvalues(np.asarray(q0, dtype=float)[:nq])
-    w2 = w2[w2 > 1e-9 * max(1.0, float(np.max(np.abs(w2), initial=0.0)))]
+    omega = robot.slowest_frequency(np.asarray(q0, dtype=float)[:nq])
     limits = np.array([robot.joints[j].velocity_limit for j in robot.joint_names], dtype=float)
-    if len(w2):
-        v_scale = 2.0 * math.sqrt(float(w2.min()))
+    if omega is not None:
+        v_scale = 2.0 * omega
     elif np.isfinite(limits).any():
         v_scale = float(np.min(limits[np.isfinite(limits)]))
     else:
