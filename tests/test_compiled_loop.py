@@ -318,3 +318,113 @@ def test_a_two_input_robot_agrees_too():
         perturbations=Perturbations(measurement_noise=noise, delay=2),
     )
     assert np.max(np.abs(late.x - python.x)) > 1e-6
+
+
+# ------------------------------------------------------------ Python controllers in the C++ loop
+class Remembering(Controller):
+    """A Python law with memory: u = -0.3 (x2 - x2 one sample ago) / dt_c - 0.2 x2 + 0.3 sin(5 t),
+    keeping every state it was given (the loop must hand each call its own array)."""
+
+    def reset(self, t0, x0):
+        super().reset(t0, x0)
+        self.seen = []
+
+    def __call__(self, t, x):
+        self.seen.append(x)
+        previous = self.seen[-2] if len(self.seen) > 1 else x
+        u = np.array([-0.3 * (x[1] - previous[1]) / 2e-3 - 0.2 * x[1] + 0.3 * np.sin(5.0 * t)])
+        self.log.append(t, u=u.tolist())
+        return u
+
+
+def _equal_runs(a, b) -> bool:
+    return (
+        a.status == b.status
+        and a.message == b.message
+        and all(
+            np.array_equal(p, q)
+            for p, q in [
+                (a.t, b.t),
+                (a.x, b.x),
+                (a.measured, b.measured),
+                (a.t_control, b.t_control),
+                (a.commanded, b.commanded),
+                (a.applied, b.applied),
+                (a.trajectory.a(a.t), b.trajectory.a(b.t)),
+            ]
+        )
+        and a.controller_log == b.controller_log
+    )
+
+
+@pytest.mark.parametrize("kind", list(PERTURBATIONS))
+def test_a_python_controller_in_the_compiled_loop_equals_the_python_loop(acrobot, kind):
+    """Issue 18 item 3: a Python controller is called once per control sample from the C++ loop
+    (simulate's default with rk4) and the run equals the Python loop's bit for bit (states,
+    samples, commands, torques, log) under each perturbation; each call got its own state (the
+    states it kept are the measured ones)."""
+    x0 = DOWN + np.array([0.02, -0.03, 0.0, 0.1])
+    a, b = Remembering(), Remembering()
+    kw = dict(control_dt=2e-3, perturbations=PERTURBATIONS[kind], seed=7)
+    sampled, python = simulate(acrobot, a, x0, 1.5, **kw), simulate(acrobot, b, x0, 1.5, compiled=False, **kw)
+    assert sampled.ok and len(sampled.t) == 1501 and len(a.seen) == 750
+    assert _equal_runs(sampled, python)
+    assert np.array_equal(np.array(a.seen), sampled.measured)
+
+
+def test_the_python_controller_check_can_fail(acrobot, monkeypatch):
+    """The bit-for-bit comparison above can fail: another seed, a delay one sample longer and a
+    controller that sees the state of the sample before each differ; a controller's exception
+    leaves simulate as itself, and a wrong-sized command is numpy's ValueError as in the Python
+    loop; the Python loop is not run by default (its delay queue refused)."""
+    x0 = DOWN + np.array([0.02, -0.03, 0.0, 0.1])
+    noisy = PERTURBATIONS["uniform noise"]
+    python = simulate(
+        acrobot, Remembering(), x0, 1.0, control_dt=2e-3, perturbations=noisy, seed=7, compiled=False
+    )
+    other = simulate(acrobot, Remembering(), x0, 1.0, control_dt=2e-3, perturbations=noisy, seed=8)
+    assert not _equal_runs(other, python)
+    late = Perturbations(measurement_noise=noisy.measurement_noise, delay=1)
+    assert not _equal_runs(
+        simulate(acrobot, Remembering(), x0, 1.0, control_dt=2e-3, perturbations=late, seed=7), python
+    )
+
+    class Stale(Remembering):
+        def __call__(self, t, x):
+            return super().__call__(t, self.seen[-1] if self.seen else x)
+
+    assert not _equal_runs(
+        simulate(acrobot, Stale(), x0, 1.0, control_dt=2e-3, perturbations=noisy, seed=7), python
+    )
+
+    class Failing(Controller):
+        def __call__(self, t, x):
+            if t > 0.5:
+                raise KeyError("the controller's own error")
+            return np.zeros(1)
+
+    with pytest.raises(KeyError, match="own error"):
+        simulate(acrobot, Failing(), x0, 1.0)
+
+    class Wide(Controller):
+        def __call__(self, t, x):
+            return np.zeros(2)
+
+    with pytest.raises(ValueError, match="reshape"):
+        simulate(acrobot, Wide(), x0, 1.0)
+    with pytest.raises(ValueError, match="reshape"):
+        simulate(acrobot, Wide(), x0, 1.0, compiled=False)
+
+    import importlib
+
+    module = importlib.import_module("planner.sim.simulate")  # the module, not its function
+
+    def refuse(*args):
+        raise AssertionError("the Python loop ran")
+
+    monkeypatch.setattr(module, "deque", refuse)
+    assert _equal_runs(
+        simulate(acrobot, Remembering(), x0, 1.0, control_dt=2e-3, perturbations=noisy, seed=7), python
+    )
+    with pytest.raises(AssertionError, match="Python loop ran"):
+        simulate(acrobot, Remembering(), x0, 1.0, control_dt=2e-3, compiled=False)

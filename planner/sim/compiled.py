@@ -68,26 +68,19 @@ def loop_inputs(
     seed: int,
     max_state: float,
 ):
-    """The compiled loop's inputs (``_core.LoopInputs``) of one run."""
+    """The compiled loop's inputs (``_core.LoopInputs``) of one run; ``schedule`` None: a loop
+    whose law is called (:func:`simulate_sampled`), no schedule to fill in."""
     from .._bridge import _extension
     from .simulate import loop_setup
 
     nx, nv, nu = robot.nx, robot.nv, robot.nu
     limits, amp, impulses, windows = loop_setup(robot, perturbations)
-    n = len(schedule.t)
-    x_ref, K = schedule.x_ref, schedule.K
-    if x_ref.shape[1] == 0:  # a schedule without feedback
-        x_ref, K = np.zeros((n, nx)), np.zeros((n, nu, nx))
-    if schedule.u_ff.shape != (n, nu) or x_ref.shape != (n, nx) or K.shape != (n, nu, nx):
-        raise SimulationError(
-            f"linear schedule: expected u_ff {n} x {nu}, x_ref {n} x {nx}, K {n} x {nu} x {nx}; got "
-            f"{schedule.u_ff.shape}, {x_ref.shape}, {K.shape}"
-        )
+    t_control = control_times(t0, plant_dt, every, steps) if schedule is None else schedule.t
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (nx,):
         raise SimulationError(f"x0: expected {nx} values, got shape {x0.shape}")
     draws, tau_noise = _draws(
-        np.random.default_rng(seed), schedule.t, perturbations.measurement_noise, windows, nx, nv
+        np.random.default_rng(seed), t_control, perturbations.measurement_noise, windows, nx, nv
     )
     inputs = _extension().LoopInputs()
     inputs.x0 = x0.copy()
@@ -98,10 +91,8 @@ def loop_inputs(
         int(perturbations.delay),
         robot.nq,
     )
-    inputs.u_ff = np.ascontiguousarray(schedule.u_ff, dtype=float)
-    inputs.x_ref = np.ascontiguousarray(x_ref, dtype=float)
-    inputs.K = np.ascontiguousarray(K, dtype=float).reshape(n, nu * nx)
-    inputs.wrap = np.asarray(schedule.wrap, dtype=float)
+    if schedule is not None:
+        _fill_schedule(inputs, schedule, nx, nu)
     inputs.limits = limits
     if amp is not None:
         inputs.noise_amp, inputs.noise_draw = amp, np.ascontiguousarray(draws)
@@ -113,13 +104,34 @@ def loop_inputs(
     return inputs
 
 
+def _fill_schedule(inputs, schedule, nx: int, nu: int) -> None:
+    n = len(schedule.t)
+    x_ref, K = schedule.x_ref, schedule.K
+    if x_ref.shape[1] == 0:  # a schedule without feedback
+        x_ref, K = np.zeros((n, nx)), np.zeros((n, nu, nx))
+    if schedule.u_ff.shape != (n, nu) or x_ref.shape != (n, nx) or K.shape != (n, nu, nx):
+        raise SimulationError(
+            f"linear schedule: expected u_ff {n} x {nu}, x_ref {n} x {nx}, K {n} x {nu} x {nx}; got "
+            f"{schedule.u_ff.shape}, {x_ref.shape}, {K.shape}"
+        )
+    inputs.u_ff = np.ascontiguousarray(schedule.u_ff, dtype=float)
+    inputs.x_ref = np.ascontiguousarray(x_ref, dtype=float)
+    inputs.K = np.ascontiguousarray(K, dtype=float).reshape(n, nu * nx)
+    inputs.wrap = np.asarray(schedule.wrap, dtype=float)
+
+
 def control_times(t0: float, plant_dt: float, every: int, steps: int) -> np.ndarray:
     """The control samples t0 + k plant_dt, k = 0, every, 2 every, ... < steps [s] (the Python
     loop's times to the last bit)."""
     return t0 + np.arange(0, steps, every) * plant_dt
 
 
-def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state, duration, seed, log=True):
+def _result(
+    robot: Robot, controller, schedule, plant, run, max_state, duration, seed, log=True, t_control=None
+):
+    """The SimulationResult of a compiled run; ``schedule`` None: the controller was called on the
+    control grid ``t_control`` (its own log holds its rows), else its log is made from the
+    schedule's samples."""
     from ..control.base import ControllerLog
     from .simulate import SimulationResult, _closed_loop_trajectory
 
@@ -131,10 +143,14 @@ def _result(robot: Robot, controller, schedule, plant, run, plant_dt, max_state,
     finite = np.all(np.isfinite(x), axis=1)
     t, x, applied, acc = t[finite], x[finite], applied[finite], acc[finite]
     samples = int(run.samples)
-    t_control = schedule.t[:samples]
     measured, commanded = np.array(run.measured), np.array(run.commanded)
     rows = []
-    if log and schedule.log_rows is not None:
+    if schedule is None:
+        t_control = t_control[:samples]
+        rows = controller.log.rows() if hasattr(controller, "log") else []
+    else:
+        t_control = schedule.t[:samples]
+    if schedule is not None and log and schedule.log_rows is not None:
         rows = schedule.log_rows(t_control, measured, commanded)
         controller.log = ControllerLog.of_rows(rows)
     return SimulationResult(
@@ -177,7 +193,42 @@ def simulate_compiled(
         run = _extension().run_linear_feedback_loop(plant, inputs)
     except ValueError as exc:
         raise SimulationError(str(exc)) from None
-    return _result(robot, controller, schedule, plant, run, plant_dt, max_state, duration, seed)
+    return _result(robot, controller, schedule, plant, run, max_state, duration, seed)
+
+
+def simulate_sampled(
+    robot: Robot,
+    controller,
+    x0: np.ndarray,
+    t0: float,
+    plant_dt: float,
+    every: int,
+    steps: int,
+    perturbations: Perturbations,
+    seed: int,
+    max_state: float,
+    duration: float,
+):
+    """One run of :func:`.simulate.simulate` (arguments checked there) of a controller called from
+    C++ (``_core.run_sampled_loop``): once per control sample, ``controller(t, measured)``, and
+    everything else (plant steps, hold, delay, saturation, noise, impulses, the logs) in C++. The
+    same operations in the same order as the Python loop: the runs are equal (the noise drawn here
+    with the Python loop's generator and order)."""
+    from .._bridge import _extension
+    from .simulate import _plant
+
+    nu = robot.nu
+    plant = _plant(robot, perturbations)
+    x0 = np.asarray(x0, dtype=float)
+    controller.reset(t0, x0.copy())
+    inputs = loop_inputs(robot, None, x0, t0, plant_dt, every, steps, perturbations, seed, max_state)
+
+    def law(t: float, measured: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(controller(t, measured), dtype=float).reshape(nu)
+
+    run = _extension().run_sampled_loop(plant, inputs, law)
+    t_control = control_times(t0, plant_dt, every, steps)
+    return _result(robot, controller, None, plant, run, max_state, duration, seed, t_control=t_control)
 
 
 def simulate_batch(
@@ -254,6 +305,6 @@ def simulate_batch(
     except ValueError as exc:
         raise SimulationError(str(exc)) from None
     return [
-        _result(robot, controller, schedule, plant, run, plant_dt, max_state, duration, int(s), log)
+        _result(robot, controller, schedule, plant, run, max_state, duration, int(s), log)
         for plant, run, s in zip(plants, runs, seeds, strict=True)
     ]

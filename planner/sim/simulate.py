@@ -121,7 +121,7 @@ def loop_setup(robot: Robot, perturbations: Perturbations):
 
 
 # Longer than 80 lines: the loop that applies saturation, noise, delays, impulses and windows in
-# order; controllers with a linear_schedule take the compiled loop of .compiled instead.
+# order; with rk4 the loops of .compiled run instead unless compiled=False (they reproduce it).
 def simulate(
     robot: Robot,
     controller,
@@ -146,26 +146,30 @@ def simulate(
         method: ``rk4`` (fixed step) or ``dop853`` (adaptive, tolerance ``rtol``).
         seed: seeds the measurement and torque noise.
         max_state: |x| above this (or a NaN) stops the run with status ``diverged``.
-        compiled: step the loop in C++ (:mod:`.compiled`); default (None): where the controller
-            is a schedule of linear feedback (``linear_schedule``) and the integrator rk4.
-            ``False`` forces the Python loop; ``True`` raises SimulationError where it cannot.
+        compiled: the controller's law in C++ (:mod:`.compiled`). Default (None), with rk4: the
+            whole loop in C++ for a schedule of linear feedback (``linear_schedule``), else the
+            loop in C++ calling the Python controller once per control sample (the same run as
+            the Python loop, without its per-step Python); dop853 keeps the Python loop.
+            ``False`` forces the Python loop; ``True`` the compiled law, a SimulationError where
+            there is none.
     """
     perturbations = perturbations or Perturbations()
     if method not in ("rk4", "dop853"):
         raise SimulationError(f"unknown integrator {method!r}; expected rk4 or dop853")
     every, steps = loop_grid(duration, plant_dt, control_dt)
-    if compiled or compiled is None:
-        from .compiled import has_linear_schedule, simulate_compiled
+    if (compiled or compiled is None) and method == "rk4":
+        from .compiled import has_linear_schedule, simulate_compiled, simulate_sampled
 
-        if has_linear_schedule(controller) and method == "rk4":
-            return simulate_compiled(
-                robot, controller, x0, t0, plant_dt, every, steps, perturbations, seed, max_state, duration
-            )
-        if compiled:
-            raise SimulationError(
-                f"compiled=True: the controller {type(controller).__name__} is not a schedule of linear "
-                f"feedback (no linear_schedule) or the integrator {method!r} is not rk4"
-            )
+        args = (robot, controller, x0, t0, plant_dt, every, steps, perturbations, seed, max_state, duration)
+        if has_linear_schedule(controller):
+            return simulate_compiled(*args)
+        if compiled is None:
+            return simulate_sampled(*args)
+    if compiled:
+        raise SimulationError(
+            f"compiled=True: the controller {type(controller).__name__} is not a schedule of linear "
+            f"feedback (no linear_schedule) or the integrator {method!r} is not rk4"
+        )
     nv, nu = robot.nv, robot.nu
     rng = np.random.default_rng(seed)
     plant = _plant(robot, perturbations)

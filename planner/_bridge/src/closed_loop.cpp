@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <functional>
 #include <set>
 #include <thread>
 #include <cmath>
@@ -33,14 +34,10 @@ void check(bool ok, const std::string& what) {
 
 }  // namespace
 
-LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
+LoopRun run_loop(NumericPlant& plant, const LoopInputs& in, const ControlLaw& law) {
   const Eigen::Index nx = in.x0.size(), nv = nx / 2, nu = in.limits.size();
-  const Eigen::Index n_c = in.u_ff.rows();
   check(in.every >= 1 && in.delay >= 0 && in.steps >= 0, "every >= 1, delay >= 0 and steps >= 0");
-  check(n_c >= (in.steps + in.every - 1) / in.every, "the schedule has fewer samples than the run");
-  check(in.u_ff.cols() == nu && in.x_ref.rows() == n_c && in.x_ref.cols() == nx && in.K.rows() == n_c &&
-            in.K.cols() == nu * nx && in.wrap.size() == n_c,
-        "schedule shapes: u_ff n x nu, x_ref n x nx, K n x (nu nx), wrap n");
+  const Eigen::Index n_c = (in.steps + in.every - 1) / in.every;  // control samples of the run
   const bool noisy = in.noise_amp.size() > 0;
   check(!noisy || (in.noise_amp.size() == nx && in.noise_draw.rows() >= n_c && in.noise_draw.cols() == nx),
         "measurement noise: amplitudes nx, draws n x nx");
@@ -57,7 +54,7 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
   run.measured.resize(n_c, nx);
   run.commanded.resize(n_c, nu);
   Eigen::VectorXd x = in.x0, u = Eigen::VectorXd::Zero(nu), tau_noise = Eigen::VectorXd::Zero(nv);
-  Eigen::VectorXd measured(nx), e(nx), command(nu), tau_extra(nv), x_next(nx);
+  Eigen::VectorXd measured(nx), command(nu), tau_extra(nv), x_next(nx);
   run.acceleration.resize(in.steps + 1, nv);
   run.t[0] = in.t0;
   run.x.row(0) = x.transpose();
@@ -67,17 +64,9 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
     if (k % in.every == 0) {
       measured = x;
       if (noisy) measured = measured + (in.noise_amp.array() * in.noise_draw.row(j).transpose().array()).matrix();
-      e = measured - in.x_ref.row(j).transpose();
-      if (in.wrap[j] != 0)
-        for (Eigen::Index i = 0; i < in.nq; ++i) e[i] = wrap_angle(e[i]);
-      // u = u_ff - K e with each row's dot product summed left to right, as numpy's K @ e does
-      // for these sizes (Eigen's vectorized product would differ in the last bits)
-      const double* K = in.K.row(j).data();
-      for (Eigen::Index i = 0; i < nu; ++i) {
-        double dot = 0.0;
-        for (Eigen::Index c = 0; c < nx; ++c) dot += K[i * nx + c] * e[c];
-        command[i] = in.u_ff(j, i) - dot;
-      }
+      law(j, t, measured, command);
+      check(command.size() == nu, "the controller returned " + std::to_string(command.size()) +
+                                      " values, expected " + std::to_string(nu));
       run.measured.row(j) = measured.transpose();
       run.commanded.row(j) = command.transpose();
       if (j >= in.delay)
@@ -118,6 +107,31 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
   run.acceleration.row(rows - 1) = plant.xdot(x, u).tail(nv).transpose();
   run.acceleration.conservativeResize(rows, nv);
   return run;
+}
+
+LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
+  const Eigen::Index nx = in.x0.size(), nu = in.limits.size();
+  const Eigen::Index n_c = in.u_ff.rows();
+  check(in.every >= 1 && in.steps >= 0, "every >= 1 and steps >= 0");
+  check(n_c >= (in.steps + in.every - 1) / in.every, "the schedule has fewer samples than the run");
+  check(in.u_ff.cols() == nu && in.x_ref.rows() == n_c && in.x_ref.cols() == nx && in.K.rows() == n_c &&
+            in.K.cols() == nu * nx && in.wrap.size() == n_c,
+        "schedule shapes: u_ff n x nu, x_ref n x nx, K n x (nu nx), wrap n");
+  Eigen::VectorXd e(nx);
+  return run_loop(plant, in, [&](long j, double, const Eigen::VectorXd& measured, Eigen::VectorXd& command) {
+    e = measured - in.x_ref.row(j).transpose();
+    if (in.wrap[j] != 0)
+      for (Eigen::Index i = 0; i < in.nq; ++i) e[i] = wrap_angle(e[i]);
+    // u = u_ff - K e with each row's dot product summed left to right, as numpy's K @ e does
+    // for these sizes (Eigen's vectorized product would differ in the last bits)
+    const double* K = in.K.row(j).data();
+    command.resize(nu);
+    for (Eigen::Index i = 0; i < nu; ++i) {
+      double dot = 0.0;
+      for (Eigen::Index c = 0; c < nx; ++c) dot += K[i * nx + c] * e[c];
+      command[i] = in.u_ff(j, i) - dot;
+    }
+  });
 }
 
 std::vector<LoopRun> run_linear_feedback_batch(const std::vector<NumericPlant*>& plants,

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <vector>
 
 namespace planner_bridge {
@@ -41,8 +42,16 @@ struct LoopRun {
   bool diverged = false;
 };
 
+/// A controller's law at control sample j (time t [s]): the command (nu) from the measured state.
+using ControlLaw =
+    std::function<void(long j, double t, const Eigen::VectorXd& measured, Eigen::VectorXd& command)>;
+
 /// The closed loop of planner.sim.simulate (RK4 plant, zero-order hold, saturation, delay,
-/// measurement and torque noise, impulses) with u = u_ff - K e, stepped in C++.
+/// measurement and torque noise, impulses), stepped in C++, with `law` called once per control
+/// sample (the schedule fields of `in` are not read).
+LoopRun run_loop(NumericPlant& plant, const LoopInputs& in, const ControlLaw& law);
+
+/// run_loop with u = u_ff - K e, the schedule of `in`.
 LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in);
 
 /// The loop over many cases, case i on plants[i] (distinct plants: each holds its own Pinocchio

@@ -219,6 +219,19 @@ NB_MODULE(_core, m) {
         nb::call_guard<nb::gil_scoped_release>(),
         "The closed loop of planner.sim.simulate under u = u_ff - K e, stepped in C++.");
   m.def(
+      "run_sampled_loop",
+      [](NumericPlant& plant, const LoopInputs& inputs, nb::callable law) {
+        // the GIL stays held: the law is Python, called once per control sample; a Python
+        // exception it raises leaves the loop as that exception
+        return run_loop(plant, inputs,
+                        [&](long, double t, const Eigen::VectorXd& measured, Eigen::VectorXd& command) {
+                          command = nb::cast<Eigen::VectorXd>(law(t, measured));
+                        });
+      },
+      nb::arg("plant"), nb::arg("inputs"), nb::arg("law"),
+      "The closed loop of planner.sim.simulate stepped in C++, law(t, measured) -> command (nu) called "
+      "once per control sample.");
+  m.def(
       "run_linear_feedback_batch",
       [](const std::vector<NumericPlant*>& plants, const std::vector<const LoopInputs*>& cases, int workers) {
         return run_linear_feedback_batch(plants, cases, workers);
