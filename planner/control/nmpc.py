@@ -211,6 +211,8 @@ class NMPC(Controller):
         self.F = rk4_function(robot.dynamics, self.dt, int(options.substeps))
         self.lbw, self.ubw = self._bounds(options.u_max, options.joint_limits)
         self.lbg = self.ubg = np.zeros(layout.ng)
+        # the bounds as casadi.DM once: converting a numpy array per call costs ~70 us each
+        self._bounds_dm = [ca.DM(b) for b in (self.lbw, self.ubw, self.lbg, self.ubg)]
         self.qp_tolerance = float(options.qp_tolerance)
         self._qp_check: ca.Function | None = None
         self.solver, self.generated = self._build(options.codegen)
@@ -459,9 +461,10 @@ class NMPC(Controller):
         w0, lam_x0, lam_g0 = self._warm_start(t, x, X_ref, U_ref)
         w0 = np.clip(w0, self.lbw, self.ubw)
         p = np.concatenate([x, X_ref.ravel(), U_ref.ravel()])
+        w0_dm, p_dm = ca.DM(w0), ca.DM(p)
         started = time.perf_counter()
         try:
-            out = solver.call([w0, p, self.lbw, self.ubw, self.lbg, self.ubg, lam_x0, lam_g0])
+            out = solver.call([w0_dm, p_dm, *self._bounds_dm, ca.DM(lam_x0), ca.DM(lam_g0)])
         except RuntimeError as exc:  # evaluation errors (NaN) inside the solver
             elapsed = time.perf_counter() - started
             return _Solution(w0, lam_x0, lam_g0, math.nan, f"error: {exc}"[:200], 0, False, False, elapsed)
@@ -471,7 +474,7 @@ class NMPC(Controller):
         qp_residual, qp_failed = math.nan, False
         if own and self.rti:
             # sqpmethod reports no QP status (see the module docstring): check the step itself
-            qp_residual = self._qp_residual(w0, p, w, lam_x, lam_g)
+            qp_residual = self._qp_residual(w0_dm, p_dm, out[0], out[3], out[4])
             qp_failed = not qp_residual <= self.qp_tolerance
             status, iterations, success = ("qp_failed" if qp_failed else "rti_step"), 1, not qp_failed
         else:
@@ -505,15 +508,17 @@ class NMPC(Controller):
             qp_failed,
         )
 
-    def _qp_residual(self, w0: np.ndarray, p: np.ndarray, w: np.ndarray, lam_x, lam_g) -> float:
+    def _qp_residual(self, w0, p, w, lam_x, lam_g) -> float:
         """The largest relative KKT residual of the step w - w0 in the QP at w0 [-] (nan if not
-        finite)."""
+        finite). Arguments as numpy arrays or casadi.DM (the loop passes the solver's own DMs:
+        no conversions)."""
         if self._qp_check is None:  # unreachable: built with every real-time iteration
             raise SolveError("NMPC: no QP check was built")
-        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x)) and np.all(np.isfinite(lam_g))):
+        w0, p, w, lam_x, lam_g = (a if isinstance(a, ca.DM) else ca.DM(a) for a in (w0, p, w, lam_x, lam_g))
+        if not (w.is_regular() and lam_x.is_regular() and lam_g.is_regular()):
             return math.nan
-        out = self._qp_check.call([w0, p, w - w0, lam_x, lam_g, self.lbw, self.ubw, self.lbg, self.ubg])
-        return float(max(float(v) for v in out))
+        check = self._qp_check.call([w0, p, w - w0, lam_x, lam_g, *self._bounds_dm])
+        return float(max(float(v) for v in check))
 
     def counts(self) -> dict[str, int]:
         """Sums over the log (the loop's solves, not the warm-up's, see ``warmup``): ``solves``,
