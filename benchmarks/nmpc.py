@@ -14,6 +14,13 @@ every 20 ms from the measured state, nominal parameters) and reports, per contro
   ``qp_tolerance``; sqpmethod reports no QP status, see planner/control/nmpc.py), and the
   fallback fraction (samples where the last plan or TVLQR ran instead of a new solve).
 
+A second table splits the generated RTI's control period into its shares, means per sample [ms]: the
+solver call, the rest of ``NMPC.__call__`` (reference window, warm start, the QP check, bounds,
+log), and the loop outside the controller (plant steps, hold, noise, logs), for the Python loop
+(``simulate(..., compiled=False)``) and the C++ loop that calls the controller once per sample
+(``simulate``'s default for Python controllers), both in the same run, ``--repeat`` runs each
+(medians).
+
 Python's garbage collector is collected and frozen after the planning (see main); without it,
 full collections of the planner's leftover objects land in the loop and dominate the p99.
 
@@ -53,6 +60,7 @@ def main() -> None:
         "--variants", default=",".join(VARIANTS), help="comma-separated: " + ", ".join(VARIANTS)
     )
     parser.add_argument("--duration", type=float, default=10.0, help="closed-loop time [s]")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per loop in the shares table")
     args = parser.parse_args()
 
     from planner.control import NMPC
@@ -104,6 +112,55 @@ def main() -> None:
             f"{s['max'] * 1e3:.3f} | {s['median'] / reference:.1f}x | {args.duration / wall:.1f}x | "
             f"{failures} | {s['fallback_fraction'] * 100:.0f} % | {error:.1e} |"
         )
+    shares(robot, traj, spec, x0, args.duration, args.repeat)
+
+
+def shares(robot, traj, spec, x0, duration: float, repeat: int) -> None:
+    """The generated RTI's per-sample shares through both loops (see the module docstring)."""
+    from planner.control import NMPC
+    from planner.sim import simulate
+
+    results = {}
+    for _ in range(repeat):
+        for loop, compiled in (("Python loop", False), ("C++ loop, one controller call per sample", None)):
+            controller = NMPC(
+                robot,
+                traj,
+                horizon=spec.horizon,
+                dt=spec.dt,
+                Q=spec.Q,
+                R=spec.R,
+                solver="sqpmethod",
+                codegen=True,
+            )
+            started = time.perf_counter()
+            simulate(robot, controller, x0, duration, plant_dt=1e-3, control_dt=spec.dt, compiled=compiled)
+            wall = time.perf_counter() - started - controller.warmup.get("time", 0.0)
+            rows = controller.log.rows()
+            solver = sum(r["solve_time"] for r in rows)
+            call = sum(r["step_time"] for r in rows)
+            n = len(rows)
+            results.setdefault(loop, []).append(
+                (
+                    solver / n,
+                    (call - solver) / n,
+                    (wall - call) / n,
+                    duration / (wall + controller.warmup["time"]),
+                )
+            )
+    print()
+    print(
+        f"Generated RTI, the mean share of one control sample of {spec.dt * 1e3:g} ms (sums over the "
+        f"run / samples, warm-up excluded), medians of {repeat} runs"
+    )
+    print()
+    print(
+        "| loop | solver call [ms] | rest of NMPC call [ms] | loop outside the controller [ms] | real-time factor |"
+    )
+    print("|---|---|---|---|---|")
+    for loop, runs in results.items():
+        m = np.median(np.array(runs), axis=0)
+        print(f"| {loop} | {m[0] * 1e3:.3f} | {m[1] * 1e3:.3f} | {m[2] * 1e3:.3f} | {m[3]:.1f}x |")
 
 
 if __name__ == "__main__":
