@@ -279,8 +279,9 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     README's claims; the delay and impulse cases track the same planned reference, no second
     plan), and in at least 8 of the 10 +-10 % cases (each mass, each inertia, all together),
     a rate: the joint-2 inertia +10 % case fails with every plan seen, joint-2 mass -10 % with
-    some (plans that differ at rounding level between machines and code versions decide it, so an
-    exact set of cases is not a claim that holds); PD + feedforward and feedforward alone fail
+    the plan of another local optimum (T = 3.988 s, which guesses perturbed at rounding level can
+    reach: the test below), so an exact set of cases is not a claim that holds; PD + feedforward
+    and feedforward alone fail
     even nominally. The nominal TVLQR's *commanded* torque (before the plant's 8 N m clip) peaks
     at 5.89 N m (the README's figure, 5e-3): the clip never acts, the success is the controller's
     (this replaces max |applied u| <= 8, which the clip guarantees)."""
@@ -316,6 +317,54 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     cases = {r.case: (r.converged, r.scores.final_error) for r in extra.runs}
     assert len(cases) == 6 and sum("delay" in c for c in cases) == 5, cases
     assert all(ok for ok, _ in cases.values()), cases
+
+
+SPONG_T_STAR_70 = 3.3111  # [s] the 70 % plan of the Spong problem, unperturbed guesses
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "seed",
+    [
+        1,
+        2,
+        pytest.param(
+            5,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="issue 11: seed 5's guesses (1e-10 r) lead the 70 % plan to another local "
+                "optimum, T = 3.988 s against 3.311 s; TVLQR then loses 2 of the 10 cases",
+            ),
+        ),
+    ],
+)
+def test_tvlqr_rates_hold_over_plans_perturbed_at_rounding(seed):
+    """Issue 12 item 6: the closed-loop claim of the test above as a rate over plans perturbed at
+    rounding level. Spong's problem planned within 70 % of its limit from guesses scaled by
+    1 + 1e-10 r (r ~ N(0, 1), the seed's), tracked by TVLQR: the plan is the unperturbed one
+    (T* = 3.3111 s, 5e-4) and nominal, all five delays and the impulse succeed, with at least 8 of
+    the 10 +-10 % cases (9 measured with each of seeds 1 to 4: the joint-2 inertia +10 % case
+    fails). Measured with a 1 % sweep of each body parameter on the unperturbed plan, the success
+    ranges are joint-1 mass 0.88-1.13, joint-1 inertia 0.80-1.18, joint-2 mass 0.87-1.14,
+    joint-2 inertia 0.87-1.07: the passing cases have 2-4 % of margin. Seed 5 reaches another
+    local optimum (T = 3.988 s; success ranges joint-2 mass 0.91-1.10, so 8 of 10): that is the
+    plan a machine which lost joint-2 mass -10 % had (issue 12's report), strict xfail until the
+    planning's search finds 3.311 s from it."""
+    from planner.problem import PerturbationSpec, Problem
+    from planner.robustness import robustness
+
+    problem = Problem.from_yaml("problems/spong_acrobot_min_time.yaml")
+    problem.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
+    study = robustness(
+        problem, controllers=["tvlqr"], case_sets=["nominal", "params_10", "delays", "impulse"]
+    )
+    assert study.plan.trajectory.duration == pytest.approx(SPONG_T_STAR_70, abs=5e-4)
+    by = {r.case: r.converged for r in study.runs}
+    ten = [c for c in by if "10 %" in c]
+    others = [c for c in by if c not in ten]
+    assert len(ten) == 10 and len(others) == 7, sorted(by)
+    assert all(by[c] for c in others), {c: by[c] for c in others}
+    assert sum(by[c] for c in ten) >= 8, sorted(c for c in ten if not by[c])
 
 
 def test_pd_and_replay_interfaces():
