@@ -1,11 +1,14 @@
-"""The closed loop of :func:`.simulate.simulate` stepped in C++ for controllers that are a
-schedule of linear feedback (``controller.linear_schedule(t)``: TVLQR, LQR, PD, pole placement,
-feedforward replay, zero).
+"""The closed loop of :func:`.simulate.simulate` stepped in C++.
 
-The schedule (gains, references, feedforward) is sampled once on the control grid, the random
-numbers are drawn here in Python with the generator, order and shapes of the Python loop, and the
-plant step, zero-order hold, delay, saturation, noise, impulses and the law u = u_ff - K e run in
-``planner._bridge._core.run_linear_feedback_loop``: the two loops agree to rounding
+Controllers that are a schedule of linear feedback (``controller.linear_schedule(t)``: TVLQR,
+LQR, PD, pole placement, feedforward replay, zero) run entirely in C++: the schedule (gains,
+references, feedforward) is sampled once on the control grid, and the plant step, zero-order
+hold, delay, saturation, noise, impulses and the law u = u_ff - K e run in
+``planner._bridge._core.run_linear_feedback_loop`` (many cases in one call:
+:func:`simulate_batch`). Any other controller runs in the same C++ loop, called from it once per
+control sample (:func:`simulate_sampled`, ``_core.run_sampled_loop``). The random numbers are
+drawn here in Python with the generator, order and shapes of the Python loop, so that the loops
+agree with it to rounding, bit for bit where the law is the Python one
 (tests/test_compiled_loop.py).
 """
 
