@@ -332,8 +332,10 @@ SPONG_T_STAR_70 = 3.3111  # [s] the 70 % plan of the Spong problem, unperturbed 
             5,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="issue 11: seed 5's guesses (1e-10 r) lead the 70 % plan to another local "
-                "optimum, T = 3.988 s against 3.311 s; TVLQR then loses 2 of the 10 cases",
+                reason="issue 11: with seed 5's guesses (1e-10 r) the rewinding candidate converges "
+                "to T = 4.404 s (3.993 s unperturbed); the multistart, sized around that horizon, "
+                "converges 0 of 8 starts (0 of 24 tried) and the plan stays in the rewinding's "
+                "basin, T = 3.988 s against 3.311 s",
             ),
         ),
     ],
@@ -349,7 +351,9 @@ def test_tvlqr_rates_hold_over_plans_perturbed_at_rounding(seed):
     joint-2 inertia 0.87-1.07: the passing cases have 2-4 % of margin. Seed 5 reaches another
     local optimum (T = 3.988 s; success ranges joint-2 mass 0.91-1.10, so 8 of 10): that is the
     plan a machine which lost joint-2 mass -10 % had (issue 12's report), strict xfail until the
-    planning's search finds 3.311 s from it."""
+    planning's search finds 3.311 s from it. The 3.311 s comes from the multistart, sized around
+    the rewinding candidate's T: 1 of its 8 starts converges from seed 1's guesses, none from
+    seed 5's."""
     from planner.problem import PerturbationSpec, Problem
     from planner.robustness import robustness
 
