@@ -338,23 +338,8 @@ class Remembering(Controller):
 
 
 def _equal_runs(a, b) -> bool:
-    return (
-        a.status == b.status
-        and a.message == b.message
-        and all(
-            np.array_equal(p, q)
-            for p, q in [
-                (a.t, b.t),
-                (a.x, b.x),
-                (a.measured, b.measured),
-                (a.t_control, b.t_control),
-                (a.commanded, b.commanded),
-                (a.applied, b.applied),
-                (a.trajectory.a(a.t), b.trajectory.a(b.t)),
-            ]
-        )
-        and a.controller_log == b.controller_log
-    )
+    """Bit for bit the same run: :func:`_gap` of 0 and the same message and log."""
+    return a.message == b.message and _gap(a, b) == 0.0 and a.controller_log == b.controller_log
 
 
 @pytest.mark.parametrize("kind", list(PERTURBATIONS))

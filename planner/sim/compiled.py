@@ -6,7 +6,7 @@ references, feedforward) is sampled once on the control grid, and the plant step
 hold, delay, saturation, noise, impulses and the law u = u_ff - K e run in
 ``planner._bridge._core.run_linear_feedback_loop`` (many cases in one call:
 :func:`simulate_batch`). Any other controller runs in the same C++ loop, called from it once per
-control sample (:func:`simulate_sampled`, ``_core.run_sampled_loop``). The random numbers are
+control sample (``_core.run_sampled_loop``; both through :func:`simulate_compiled`). The random numbers are
 drawn here in Python with the generator, order and shapes of the Python loop, so that the loops
 agree with it to rounding, bit for bit where the law is the Python one
 (tests/test_compiled_loop.py).
@@ -72,7 +72,7 @@ def loop_inputs(
     max_state: float,
 ):
     """The compiled loop's inputs (``_core.LoopInputs``) of one run; ``schedule`` None: a loop
-    whose law is called (:func:`simulate_sampled`), no schedule to fill in."""
+    whose law is called (a Python controller), no schedule to fill in."""
     from .._bridge import _extension
     from .simulate import loop_setup
 
@@ -129,11 +129,9 @@ def control_times(t0: float, plant_dt: float, every: int, steps: int) -> np.ndar
     return t0 + np.arange(0, steps, every) * plant_dt
 
 
-def _result(
-    robot: Robot, controller, schedule, plant, run, max_state, duration, seed, log=True, t_control=None
-):
-    """The SimulationResult of a compiled run; ``schedule`` None: the controller was called on the
-    control grid ``t_control`` (its own log holds its rows), else its log is made from the
+def _result(robot: Robot, controller, schedule, plant, run, t_control, max_state, duration, seed, log=True):
+    """The SimulationResult of a compiled run on the control grid ``t_control``; ``schedule`` None:
+    the controller was called (its own log holds its rows), else its log is made from the
     schedule's samples."""
     from ..control.base import ControllerLog
     from .simulate import SimulationResult, _closed_loop_trajectory
@@ -147,12 +145,8 @@ def _result(
     t, x, applied, acc = t[finite], x[finite], applied[finite], acc[finite]
     samples = int(run.samples)
     measured, commanded = np.array(run.measured), np.array(run.commanded)
-    rows = []
-    if schedule is None:
-        t_control = t_control[:samples]
-        rows = controller.log.rows() if hasattr(controller, "log") else []
-    else:
-        t_control = schedule.t[:samples]
+    t_control = t_control[:samples]
+    rows = controller.log.rows() if schedule is None and hasattr(controller, "log") else []
     if schedule is not None and log and schedule.log_rows is not None:
         rows = schedule.log_rows(t_control, measured, commanded)
         controller.log = ControllerLog.of_rows(rows)
@@ -184,54 +178,32 @@ def simulate_compiled(
     max_state: float,
     duration: float,
 ):
-    """One run of :func:`.simulate.simulate` (arguments checked there) in the compiled loop."""
+    """One run of :func:`.simulate.simulate` (arguments checked there) in the C++ loop: a schedule
+    of linear feedback entirely (``_core.run_linear_feedback_loop``), any other controller called
+    from it once per control sample, ``controller(t, measured)`` (``_core.run_sampled_loop``:
+    the same operations in the same order as the Python loop, so the runs are equal)."""
     from .._bridge import _extension
     from .simulate import _plant
 
-    plant = _plant(robot, perturbations)
-    controller.reset(t0, np.asarray(x0, dtype=float).copy())
-    schedule = controller.linear_schedule(control_times(t0, plant_dt, every, steps))
-    inputs = loop_inputs(robot, schedule, x0, t0, plant_dt, every, steps, perturbations, seed, max_state)
-    try:
-        run = _extension().run_linear_feedback_loop(plant, inputs)
-    except ValueError as exc:
-        raise SimulationError(str(exc)) from None
-    return _result(robot, controller, schedule, plant, run, max_state, duration, seed)
-
-
-def simulate_sampled(
-    robot: Robot,
-    controller,
-    x0: np.ndarray,
-    t0: float,
-    plant_dt: float,
-    every: int,
-    steps: int,
-    perturbations: Perturbations,
-    seed: int,
-    max_state: float,
-    duration: float,
-):
-    """One run of :func:`.simulate.simulate` (arguments checked there) of a controller called from
-    C++ (``_core.run_sampled_loop``): once per control sample, ``controller(t, measured)``, and
-    everything else (plant steps, hold, delay, saturation, noise, impulses, the logs) in C++. The
-    same operations in the same order as the Python loop: the runs are equal (the noise drawn here
-    with the Python loop's generator and order)."""
-    from .._bridge import _extension
-    from .simulate import _plant
-
-    nu = robot.nu
     plant = _plant(robot, perturbations)
     x0 = np.asarray(x0, dtype=float)
     controller.reset(t0, x0.copy())
-    inputs = loop_inputs(robot, None, x0, t0, plant_dt, every, steps, perturbations, seed, max_state)
-
-    def law(t: float, measured: np.ndarray) -> np.ndarray:
-        return np.ascontiguousarray(controller(t, measured), dtype=float).reshape(nu)
-
-    run = _extension().run_sampled_loop(plant, inputs, law)
     t_control = control_times(t0, plant_dt, every, steps)
-    return _result(robot, controller, None, plant, run, max_state, duration, seed, t_control=t_control)
+    schedule = controller.linear_schedule(t_control) if has_linear_schedule(controller) else None
+    inputs = loop_inputs(robot, schedule, x0, t0, plant_dt, every, steps, perturbations, seed, max_state)
+    if schedule is None:
+        nu = robot.nu
+
+        def law(t: float, measured: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray(controller(t, measured), dtype=float).reshape(nu)
+
+        run = _extension().run_sampled_loop(plant, inputs, law)  # the controller's errors pass as they are
+    else:
+        try:
+            run = _extension().run_linear_feedback_loop(plant, inputs)
+        except ValueError as exc:
+            raise SimulationError(str(exc)) from None
+    return _result(robot, controller, schedule, plant, run, t_control, max_state, duration, seed)
 
 
 def simulate_batch(
@@ -308,6 +280,6 @@ def simulate_batch(
     except ValueError as exc:
         raise SimulationError(str(exc)) from None
     return [
-        _result(robot, controller, schedule, plant, run, max_state, duration, int(s), log)
+        _result(robot, controller, schedule, plant, run, schedule.t, max_state, duration, int(s), log)
         for plant, run, s in zip(plants, runs, seeds, strict=True)
     ]

@@ -157,14 +157,13 @@ def simulate(
     if method not in ("rk4", "dop853"):
         raise SimulationError(f"unknown integrator {method!r}; expected rk4 or dop853")
     every, steps = loop_grid(duration, plant_dt, control_dt)
-    if (compiled or compiled is None) and method == "rk4":
-        from .compiled import has_linear_schedule, simulate_compiled, simulate_sampled
+    if method == "rk4" and compiled is not False:
+        from .compiled import has_linear_schedule, simulate_compiled
 
-        args = (robot, controller, x0, t0, plant_dt, every, steps, perturbations, seed, max_state, duration)
-        if has_linear_schedule(controller):
-            return simulate_compiled(*args)
-        if compiled is None:
-            return simulate_sampled(*args)
+        if compiled is None or has_linear_schedule(controller):
+            return simulate_compiled(
+                robot, controller, x0, t0, plant_dt, every, steps, perturbations, seed, max_state, duration
+            )
     if compiled:
         raise SimulationError(
             f"compiled=True: the controller {type(controller).__name__} is not a schedule of linear "
