@@ -151,7 +151,12 @@ double aba_seconds_per_call(const std::string& urdf_xml, int n_states, int repea
   double sink = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < repeat; ++r)
-    for (int k = 0; k < n_states; ++k) sink += pinocchio::aba(model, data, qs[k], vs[k], taus[k])[0];
+    for (int k = 0; k < n_states; ++k) {
+      // Eigen::Ref arguments: Pinocchio's explicit instantiation for double is linked, not
+      // instantiated again here (see plant.cpp), and it is the ABA the numeric plant runs.
+      using ConstRef = Eigen::Ref<const Eigen::VectorXd>;
+      sink += pinocchio::aba(model, data, ConstRef(qs[k]), ConstRef(vs[k]), ConstRef(taus[k]))[0];
+    }
   const auto t1 = std::chrono::steady_clock::now();
   if (sink == 0.123456789) throw std::runtime_error("unlikely");  // keep the loop alive
   return std::chrono::duration<double>(t1 - t0).count() / (double(n_states) * repeat);

@@ -14,6 +14,12 @@
 namespace planner_bridge {
 
 namespace {
+// Arguments as Eigen::Ref<const VectorXd>: the signature of Pinocchio's explicit instantiations
+// for double (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION, compiled in libpinocchio_default), so this
+// file links them instead of instantiating the algorithms again (a VectorXd or a segment would
+// instantiate them anew: about 100 s more of compile time).
+using ConstRef = Eigen::Ref<const Eigen::VectorXd>;
+
 // RK4 of x' = f(x) over dt for the rollouts under a feedback evaluated in every stage (the
 // same stages as NumericPlant::step_into).
 template <typename F>
@@ -42,7 +48,8 @@ NumericPlant::NumericPlant(const std::string& urdf_xml, const std::vector<double
       if (!full.existJointName(name)) throw std::invalid_argument("unknown joint to lock: " + name);
       ids.push_back(full.getJointId(name));
     }
-    model_ = pinocchio::buildReducedModel(full, ids, Eigen::Map<const Eigen::VectorXd>(reference_q.data(), full.nq));
+    const Eigen::VectorXd q_ref = Eigen::Map<const Eigen::VectorXd>(reference_q.data(), full.nq);
+    model_ = pinocchio::buildReducedModel(full, ids, q_ref);  // the instantiation for VectorXd
   }
   const auto nv = static_cast<size_t>(model_.nv);
   if (model_.nq != model_.nv) throw std::invalid_argument("the numeric plant needs nq == nv");
@@ -87,7 +94,7 @@ void NumericPlant::xdot_into(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
   for (Eigen::Index i = 0; i < n; ++i) tau_[i] -= fc_[i] * std::tanh(s_[i] * v[i]);
   out.resize(2 * n);
   out.head(n) = v;
-  out.tail(n) = pinocchio::aba(model_, data_, q, v, tau_);
+  out.tail(n) = pinocchio::aba(model_, data_, ConstRef(q), ConstRef(v), ConstRef(tau_));
 }
 
 // One classical RK4 step of x' = f(x) over dt (the only RK4 of the numeric plant), in the
@@ -141,8 +148,8 @@ double NumericPlant::energy(const Eigen::VectorXd& x) {
   const Eigen::Index n = model_.nv;
   const Eigen::VectorXd q = x.head(n), v = x.tail(n);
   const double spring = 0.5 * (k_.array() * (q - rest_).array().square()).sum();
-  return pinocchio::computeKineticEnergy(model_, data_, q, v) +
-         pinocchio::computePotentialEnergy(model_, data_, q) + spring;
+  return pinocchio::computeKineticEnergy(model_, data_, ConstRef(q), ConstRef(v)) +
+         pinocchio::computePotentialEnergy(model_, data_, ConstRef(q)) + spring;
 }
 
 bool NumericPlant::inside(const Eigen::VectorXd& x, const Eigen::VectorXd& center,
