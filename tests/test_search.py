@@ -16,9 +16,11 @@ from planner.guesses import GuessRequest, guess_types
 from planner.guesses.random_paths import random_guesses, random_path
 from planner.guesses.scales import robot_scales
 from planner.ocp.guess import Guess
+from planner.ocp.solve import uniform_fractions
 from planner.planning import continuation_schedule, plan
 from planner.planning.budget import ENVIRONMENT, Budget
-from planner.planning.screening import screen
+from planner.planning.screening import coarse_problem, screen
+from planner.planning.steps import ocp_solver
 from planner.problem import Problem
 from planner.robots import serial_chain
 from planner.tasks import build_ocp, load_robot
@@ -143,6 +145,30 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     for a, b in zip(serial.rows, pooled.rows, strict=True):
         assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
         assert b["T"] == pytest.approx(a["T"], rel=1e-9)
+
+
+def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit():
+    """The screening's NLP functions compiled as C (``SolverSettings.codegen``: no fast-math, no
+    contraction into fused multiply-adds) give IPOPT the same iterates as CasADi's virtual
+    machine: over the whole continuation schedule the same statuses, iteration counts and
+    solution, bit for bit. The equality can fail: a start 1e-12 relative away from the same guess
+    ends on other bits."""
+    problem, task = _task()
+    coarse = coarse_problem(problem, intervals=30)
+    schedule, fractions = continuation_schedule(problem), uniform_fractions(30)
+    interpreted = ocp_solver(coarse, task)
+    compiled = ocp_solver(coarse, task, codegen=True)
+    disc, solver, _ = compiled.solver(fractions)
+    assert solver.compiled and not interpreted.solver(fractions)[1].compiled
+    guess = random_guesses(GuessRequest(problem, task))[0][0]
+    w0 = disc.guess(guess.state, guess.control, guess.T)
+    a = interpreted.solve(w0, fractions, schedule)
+    b = compiled.solve(w0, fractions, schedule)
+    assert a.success, a.result.status
+    assert (b.result.status, b.iterations) == (a.result.status, a.iterations)
+    assert np.array_equal(b.result.w, a.result.w)
+    nudged = compiled.solve(w0 * (1 + 1e-12), fractions, schedule)
+    assert not np.array_equal(nudged.result.w, a.result.w)
 
 
 def test_a_spent_time_budget_stops_the_plan_with_its_reason():

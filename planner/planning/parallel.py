@@ -51,7 +51,7 @@ def coarse_solver(problem: Problem, torque_bound: tuple[float, ...] | None) -> O
         if torque_bound is not None:
             task = task.with_torque_bound(np.asarray(torque_bound))
         _SOLVERS.clear()  # one problem at a time per worker
-        _SOLVERS[key] = ocp_solver(problem, task, label=f"{problem.name} (screening)")
+        _SOLVERS[key] = ocp_solver(problem, task, label=f"{problem.name} (screening)", codegen=True)
     return _SOLVERS[key]
 
 

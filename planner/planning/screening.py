@@ -106,7 +106,7 @@ class _Serial:
     """The starts solved one by one in this process (the NLP built once)."""
 
     def __init__(self, coarse: Problem, task: TaskOCP) -> None:
-        self.solver = ocp_solver(coarse, task, label=f"{coarse.name} (screening)")
+        self.solver = ocp_solver(coarse, task, label=f"{coarse.name} (screening)", codegen=True)
         self.fractions = uniform_fractions(coarse.transcription.intervals)
         self.disc = self.solver.solver(self.fractions)[0]
 

@@ -42,20 +42,26 @@ def transcription_of(spec: TranscriptionSpec) -> Transcription:
         raise ProblemError(f"field 'transcription': {exc}") from None
 
 
-def solver_settings(problem: Problem, progress: bool = False) -> SolverSettings:
+def solver_settings(problem: Problem, progress: bool = False, codegen: bool = False) -> SolverSettings:
     s = problem.solver
-    return SolverSettings(s.name, s.max_iterations, s.tolerance, dict(s.options), progress)
+    return SolverSettings(s.name, s.max_iterations, s.tolerance, dict(s.options), progress, codegen=codegen)
 
 
 def ocp_solver(
-    problem: Problem, task: TaskOCP, *, progress: bool = False, label: str | None = None
+    problem: Problem,
+    task: TaskOCP,
+    *,
+    progress: bool = False,
+    label: str | None = None,
+    codegen: bool = False,
 ) -> OCPSolver:
-    """The solver of the task's OCP with the problem's transcription and solver settings."""
+    """The solver of the task's OCP with the problem's transcription and solver settings;
+    ``codegen``: its NLPs' functions compiled (:attr:`planner.ocp.SolverSettings.codegen`)."""
     tr = problem.transcription
     return OCPSolver(
         task.ocp,
         transcription_of(tr),
-        solver_settings(problem, progress),
+        solver_settings(problem, progress, codegen),
         optimize_lengths=tr.interval_lengths == "optimized",
         label=problem.name if label is None else label,
     )
