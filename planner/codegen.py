@@ -23,6 +23,15 @@ from ._bridge import cache_dir
 
 DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffast-math")
 
+ENVIRONMENT = "PLANNER_CODEGEN"
+"""Set to ``0`` to keep the screening's NLP functions interpreted (for comparison, or where
+compiling is slower than it saves)."""
+
+
+def nlp_codegen_enabled() -> bool:
+    """False when ``$PLANNER_CODEGEN`` is ``0`` (see :data:`ENVIRONMENT`)."""
+    return os.environ.get(ENVIRONMENT, "1").strip() != "0"
+
 
 def compiler() -> str | None:
     """The C compiler to use: ``$CC``, else ``cc`` or ``gcc`` on PATH (None if there is none)."""

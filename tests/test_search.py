@@ -147,12 +147,12 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
         assert b["T"] == pytest.approx(a["T"], rel=1e-9)
 
 
-def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit():
+def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit(monkeypatch):
     """The screening's NLP functions compiled as C (``SolverSettings.codegen``: no fast-math, no
     contraction into fused multiply-adds) give IPOPT the same iterates as CasADi's virtual
     machine: over the whole continuation schedule the same statuses, iteration counts and
     solution, bit for bit. The equality can fail: a start 1e-12 relative away from the same guess
-    ends on other bits."""
+    ends on other bits. ``PLANNER_CODEGEN=0`` keeps the functions interpreted."""
     problem, task = _task()
     coarse = coarse_problem(problem, intervals=30)
     schedule, fractions = continuation_schedule(problem), uniform_fractions(30)
@@ -169,6 +169,8 @@ def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit()
     assert np.array_equal(b.result.w, a.result.w)
     nudged = compiled.solve(w0 * (1 + 1e-12), fractions, schedule)
     assert not np.array_equal(nudged.result.w, a.result.w)
+    monkeypatch.setenv("PLANNER_CODEGEN", "0")
+    assert not ocp_solver(coarse, task, codegen=True).solver(fractions)[1].compiled
 
 
 def test_a_spent_time_budget_stops_the_plan_with_its_reason():

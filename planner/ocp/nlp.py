@@ -10,7 +10,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..codegen import compile_nlp_functions
+from ..codegen import compile_nlp_functions, nlp_codegen_enabled
 from ..errors import SolveError
 from .derivatives import assembled_nlp, scaled_nlp
 from .options import NLP_SOLVERS, nlp_options
@@ -38,7 +38,7 @@ class SolverSettings:
     (:data:`CODEGEN_FLAGS`, cached on disk): the same iterates to the last bit, about a third
     less CPU per iteration on the zoo's coarse meshes, for a compile of 2-6 s the first time a
     mesh is seen. Worth it where one NLP is solved from many starts (the screening); the
-    interpreted functions where no compiler works (with a warning)."""
+    interpreted functions where no compiler works (with a warning) or ``PLANNER_CODEGEN=0``."""
 
 
 CODEGEN_FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off")
@@ -150,7 +150,7 @@ class Solver:
         try:
             self.nlpsol = ca.nlpsol("nlp", settings.name, problem, opts)
             self.compiled = False
-            if settings.codegen:
+            if settings.codegen and nlp_codegen_enabled():
                 self._compile(opts)
         except RuntimeError as exc:
             raise SolveError(f"solver {settings.name}: {exc}") from exc
