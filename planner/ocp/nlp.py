@@ -35,9 +35,9 @@ class SolverSettings:
     False: CasADi differentiates the whole NLP (the reference they are tested against)."""
     codegen: bool = False
     """The NLP's functions (f, g and the derivatives IPOPT calls) generated as C and compiled
-    (:data:`CODEGEN_FLAGS`, cached on disk): the same iterates to the last bit, about a third
-    less CPU per iteration on the zoo's coarse meshes, for a compile of 2-6 s the first time a
-    mesh is seen. Worth it where one NLP is solved from many starts (the screening); the
+    (:data:`CODEGEN_FLAGS`, cached on disk): the same iterates to the last bit, 36 % less CPU in a
+    coarse solve of the zoo's acrobot_unit (the rest is IPOPT's linear algebra), for a compile of
+    1-2 s on a coarse mesh (3.5-6.5 s on a fine degree-5 one) the first time a mesh is seen. Worth it where one NLP is solved from many starts (the screening); the
     interpreted functions where no compiler works (with a warning) or ``PLANNER_CODEGEN=0``."""
 
 
