@@ -20,12 +20,10 @@ transcription:
   degree: 3
   intervals: 100
   mesh_refinement: {tolerance: 5.0e-7}
-initial_guess:
-  type: [linear, rewinding, multistart]
-  rewinding:
-    mu_min: 0.005
-    mu_max: 0.1
-    mu_step: 0.005
-    max_time: 20.0
-    max_torque: 2.0
-  multistart: {starts: 8, arcs: 12, seed: 0}
+# The straight line at the horizon guess converges to the optimum. The rewinding guess (its
+# friction search, 4 s) ended Infeasible_Problem_Detected and the multistart around it converged
+# 0 of 8 starts (18 s). The default random search converges 0 of 32 starts: the robot's horizon
+# estimate is 2.23 s, and the range of horizons it tries ends at 4.44 s. The pipeline then falls
+# back to the same straight line (46 s). A second round of starts with longer horizons (4.75 to
+# 13.3 s) converges 7 of 32, but only to slower basins: 6.08 s after refinement.
+initial_guess: {type: linear}

@@ -159,6 +159,18 @@ def spong():
     return plan(problem("spong_acrobot_min_time"))
 
 
+@pytest.fixture(scope="module")
+def book_3_1():
+    return plan(problem("book_3_1_pendubot_swing_up"))
+
+
+FRAGILITY_REFERENCE = {
+    "spong_acrobot_min_time": "spong",
+    "book_3_2_rewinding_acrobot": "book_3_2",
+    "book_3_1_pendubot_swing_up": "book_3_1",
+}
+
+
 def _iterations(result) -> int:
     """NLP iterations of a plan's search: its screened starts (if it screens) and its fine solves."""
     screened = sum(r["iterations"] for r in result.screening.rows) if result.screening else 0
@@ -167,15 +179,15 @@ def _iterations(result) -> int:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
-@pytest.mark.parametrize("name", ["spong_acrobot_min_time", "book_3_2_rewinding_acrobot"])
+@pytest.mark.parametrize("name", sorted(FRAGILITY_REFERENCE))
 def test_a_shipped_minimum_time_plan_does_not_hang_on_rounding(name, seed, request):
     """Issue 11's fragility test for the shipped minimum-time problems besides book 4.3 (its own
-    test is in test_planar.py): every guess scaled by 1 + 1e-10 r, r ~ N(0, 1) seeded, reaches
-    the unperturbed plan's T* within 0.1 % with at most twice its NLP iterations, and solved
-    (verified, independent check)."""
+    test is in test_planar.py) and 4.4 (not yet: its plan alone takes about 3 minutes): every
+    guess scaled by 1 + 1e-10 r, r ~ N(0, 1) seeded, reaches the unperturbed plan's T* within
+    0.1 % with at most twice its NLP iterations, and solved (verified, independent check)."""
     from planner.problem import PerturbationSpec
 
-    reference = request.getfixturevalue("spong" if name.startswith("spong") else "book_3_2")
+    reference = request.getfixturevalue(FRAGILITY_REFERENCE[name])
     p = problem(name)
     p.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
     perturbed = plan(p)
