@@ -279,10 +279,10 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     README's claims; the delay and impulse cases track the same planned reference, no second
     plan), and in at least 8 of the 10 +-10 % cases (each mass, each inertia, all together),
     a rate: the joint-2 inertia +10 % case fails with every plan seen, joint-2 mass -10 % with
-    the plan of another local optimum (T = 3.988 s, which guesses perturbed at rounding level can
-    reach: the test below), so an exact set of cases is not a claim that holds; PD + feedforward
-    and feedforward alone fail
-    even nominally. The nominal TVLQR's *commanded* torque (before the plant's 8 N m clip) peaks
+    the plan of another local optimum (T = 3.988 s, which the former rewinding + multistart
+    guesses reached from starts perturbed at rounding level), and the passing cases have 2-4 % of
+    margin (the test below), so an exact set of cases is not a claim that holds; PD +
+    feedforward and feedforward alone fail even nominally. The nominal TVLQR's *commanded* torque (before the plant's 8 N m clip) peaks
     at 5.89 N m (the README's figure, 5e-3): the clip never acts, the success is the controller's
     (this replaces max |applied u| <= 8, which the clip guarantees)."""
     from planner.closed_loop import run_study
@@ -323,37 +323,21 @@ SPONG_T_STAR_70 = 3.3111  # [s] the 70 % plan of the Spong problem, unperturbed 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "seed",
-    [
-        1,
-        2,
-        pytest.param(
-            5,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 11: with seed 5's guesses (1e-10 r) the rewinding candidate converges "
-                "to T = 4.404 s (3.993 s unperturbed); the multistart, sized around that horizon, "
-                "converges 0 of 8 starts (0 of 24 tried) and the plan stays in the rewinding's "
-                "basin, T = 3.988 s against 3.311 s",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("seed", [1, 2, 5])
 def test_tvlqr_rates_hold_over_plans_perturbed_at_rounding(seed):
     """Issue 12 item 6: the closed-loop claim of the test above as a rate over plans perturbed at
     rounding level. Spong's problem planned within 70 % of its limit from guesses scaled by
     1 + 1e-10 r (r ~ N(0, 1), the seed's), tracked by TVLQR: the plan is the unperturbed one
     (T* = 3.3111 s, 5e-4) and nominal, all five delays and the impulse succeed, with at least 8 of
-    the 10 +-10 % cases (9 measured with each of seeds 1 to 4: the joint-2 inertia +10 % case
-    fails). Measured with a 1 % sweep of each body parameter on the unperturbed plan, the success
-    ranges are joint-1 mass 0.88-1.13, joint-1 inertia 0.80-1.18, joint-2 mass 0.87-1.14,
-    joint-2 inertia 0.87-1.07: the passing cases have 2-4 % of margin. Seed 5 reaches another
-    local optimum (T = 3.988 s; success ranges joint-2 mass 0.91-1.10, so 8 of 10): that is the
-    plan a machine which lost joint-2 mass -10 % had (issue 12's report), strict xfail until the
-    planning's search finds 3.311 s from it. The 3.311 s comes from the multistart, sized around
-    the rewinding candidate's T: 1 of its 8 starts converges from seed 1's guesses, none from
-    seed 5's."""
+    the 10 +-10 % cases (9 measured unperturbed and with each of seeds 1, 2 and 5: the joint-2
+    inertia +10 % case fails). Measured with a 1 % sweep of each body parameter on the
+    unperturbed plan, the success ranges are joint-1 mass 0.88-1.13, joint-1 inertia 0.80-1.18,
+    joint-2 mass 0.87-1.14, joint-2 inertia 0.87-1.07: the passing cases have 2-4 % of margin.
+    Seed 5 is the case that failed while the file asked for rewinding + multistart guesses: the
+    rewinding candidate converged to 4.404 s (3.993 s unperturbed), the multistart sized around
+    it converged 0 of 8 starts, and the plan stayed in another local optimum (T = 3.988 s, where
+    joint-2 mass -10 % fails as well: the 8 of 10 another machine reported). The default random
+    search of the minimal file reaches 3.311 s from all four."""
     from planner.problem import PerturbationSpec, Problem
     from planner.robustness import robustness
 
