@@ -22,15 +22,6 @@ transcription:
   degree: 3
   intervals: 100
   mesh_refinement: {tolerance: 5.0e-7}
-initial_guess:
-  type: [rewinding, multistart]
-  rewinding:
-    mu_min: 0.1
-    mu_max: 1.0
-    mu_step: 0.1
-    max_time: 30.0
-    max_torque: 8.0
-  multistart: {starts: 8, arcs: 12, seed: 0}
 verify:
   controllers: [nmpc, tvlqr]
   plan_torque_fraction: 0.7
