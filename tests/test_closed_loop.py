@@ -282,9 +282,10 @@ def test_tvlqr_tracks_the_time_optimal_swing_up():
     the plan of another local optimum (T = 3.988 s, which the former rewinding + multistart
     guesses reached from starts perturbed at rounding level), and the passing cases have 2-4 % of
     margin (the test below), so an exact set of cases is not a claim that holds; PD +
-    feedforward and feedforward alone fail even nominally. The nominal TVLQR's *commanded* torque (before the plant's 8 N m clip) peaks
-    at 5.89 N m (the README's figure, 5e-3): the clip never acts, the success is the controller's
-    (this replaces max |applied u| <= 8, which the clip guarantees)."""
+    feedforward and feedforward alone fail even nominally. The nominal TVLQR's *commanded*
+    torque (before the plant's 8 N m clip) peaks at 5.89 N m (the README's figure, 5e-3): the
+    clip never acts, the success is the controller's (this replaces max |applied u| <= 8, which
+    the clip guarantees)."""
     from planner.closed_loop import run_study
     from planner.problem import Problem
     from planner.robustness import initial_state, robustness

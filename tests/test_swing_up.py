@@ -182,9 +182,10 @@ def _iterations(result) -> int:
 @pytest.mark.parametrize("name", sorted(FRAGILITY_REFERENCE))
 def test_a_shipped_minimum_time_plan_does_not_hang_on_rounding(name, seed, request):
     """Issue 11's fragility test for the shipped minimum-time problems besides book 4.3 (its own
-    test is in test_planar.py) and 4.4 (not yet: its plan alone takes about 3 minutes): every
-    guess scaled by 1 + 1e-10 r, r ~ N(0, 1) seeded, reaches the unperturbed plan's T* within
-    0.1 % with at most twice its NLP iterations, and solved (verified, independent check)."""
+    test is in test_planar.py) and 4.4 (not yet: a plan takes 60-70 s, so a reference and three
+    seeds would add 4-5 minutes to the suite): every guess scaled by 1 + 1e-10 r, r ~ N(0, 1)
+    seeded, reaches the unperturbed plan's T* within 0.1 % with at most twice its NLP
+    iterations, and solved (verified, independent check)."""
     from planner.problem import PerturbationSpec
 
     reference = request.getfixturevalue(FRAGILITY_REFERENCE[name])

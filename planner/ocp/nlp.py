@@ -37,14 +37,15 @@ class SolverSettings:
     """The NLP's functions (f, g and the derivatives IPOPT calls) generated as C and compiled
     (:data:`CODEGEN_FLAGS`, cached on disk): the same iterates to the last bit, 36 % less CPU in a
     coarse solve of the zoo's acrobot_unit (the rest is IPOPT's linear algebra), for a compile of
-    1-2 s on a coarse mesh (3.5-6.5 s on a fine degree-5 one) the first time a mesh is seen. Worth it where one NLP is solved from many starts (the screening); the
-    interpreted functions where no compiler works (with a warning) or ``PLANNER_CODEGEN=0``."""
+    1-2 s on a coarse mesh (3.5-6.5 s on a fine degree-5 one) the first time a mesh is seen.
+    Worth it where one NLP is solved from many starts (the screening); the interpreted functions
+    where no compiler works (with a warning) or ``PLANNER_CODEGEN=0``."""
 
 
 CODEGEN_FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off")
 """No ``-ffast-math`` and no contraction into fused multiply-adds: the compiled functions then
 round exactly as CasADi's virtual machine does, so a solve takes the same path either way
-(tests/test_ocp.py compares the iterates)."""
+(tests/test_search.py compares the iterates)."""
 
 
 @dataclass
