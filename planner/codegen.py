@@ -23,6 +23,11 @@ from ._bridge import cache_dir
 
 DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffast-math")
 
+EXACT_FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off")
+"""No ``-ffast-math`` and no contraction into fused multiply-adds: the compiled functions round
+exactly as CasADi's virtual machine does, so a solve takes the same path either way
+(tests/test_search.py compares the iterates)."""
+
 ENVIRONMENT = "PLANNER_CODEGEN"
 """Set to ``0`` to keep the screening's NLP functions interpreted (for comparison, or where
 compiling is slower than it saves)."""
@@ -110,3 +115,17 @@ def compile_nlp_functions(solver: ca.Function, flags: Sequence[str] = DEFAULT_FL
     None, with a warning, without a working compiler."""
     functions = [solver.oracle()] + [solver.get_function(name) for name in solver.get_function()]
     return compile_library(functions, "nlp", flags, what="NLP functions")
+
+
+def compiled_nlpsol(
+    name: str, plugin: str, solver: ca.Function, options: dict, flags: Sequence[str] = DEFAULT_FLAGS
+) -> ca.Function | None:
+    """``casadi.nlpsol(name, plugin, library, options)`` on the compiled library of ``solver``'s
+    functions (:func:`compile_nlp_functions`), without the options that say how to derive them
+    (``expand``, ``grad_f``, ``jac_g``, ``hess_lag``: the library has them). None, with a warning,
+    without a working compiler."""
+    library = compile_nlp_functions(solver, flags)
+    if library is None:
+        return None
+    table = {k: v for k, v in options.items() if k not in ("expand", "grad_f", "jac_g", "hess_lag")}
+    return ca.nlpsol(name, plugin, str(library), table)

@@ -68,7 +68,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..codegen import compile_function, compile_nlp_functions, compiler
+from ..codegen import compile_function, compiled_nlpsol, compiler
 from ..errors import InputError, SolveError
 from ..ocp.integrators import rk4_function
 from ..ocp.options import QP_SOLVERS, ipopt_warm_start, nlp_options, qp_options
@@ -294,9 +294,9 @@ class NMPC(Controller):
                     except RuntimeWarning as exc:
                         warnings.warn(f"NMPC: {exc}", RuntimeWarning, stacklevel=3)
             else:
-                library = compile_nlp_functions(solver, CODEGEN_FLAGS)
-                if library is not None:
-                    return ca.nlpsol("nmpc", self.solver_name, str(library), options), True
+                generated = compiled_nlpsol("nmpc", self.solver_name, solver, options, CODEGEN_FLAGS)
+                if generated is not None:
+                    return generated, True
         elif codegen:
             warnings.warn(
                 "NMPC: no C compiler found: using the interpreted solver", RuntimeWarning, stacklevel=3

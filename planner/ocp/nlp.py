@@ -10,7 +10,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..codegen import compile_nlp_functions, nlp_codegen_enabled
+from ..codegen import EXACT_FLAGS, compiled_nlpsol, nlp_codegen_enabled
 from ..errors import SolveError
 from .derivatives import assembled_nlp, scaled_nlp
 from .options import NLP_SOLVERS, nlp_options
@@ -35,17 +35,12 @@ class SolverSettings:
     False: CasADi differentiates the whole NLP (the reference they are tested against)."""
     codegen: bool = False
     """The NLP's functions (f, g and the derivatives IPOPT calls) generated as C and compiled
-    (:data:`CODEGEN_FLAGS`, cached on disk): the same iterates to the last bit, 36 % less CPU in a
-    coarse solve of the zoo's acrobot_unit (the rest is IPOPT's linear algebra), for a compile of
-    1-2 s on a coarse mesh (3.5-6.5 s on a fine degree-5 one) the first time a mesh is seen.
+    (:data:`planner.codegen.EXACT_FLAGS`, cached on disk): the same iterates to the last bit, 36 %
+    less CPU in a coarse solve of the zoo's acrobot_unit (the rest is IPOPT's linear algebra), for
+    a compile of 1-2 s on a coarse mesh (3.5-6.5 s on a fine degree-5 one) the first time a mesh
+    is seen.
     Worth it where one NLP is solved from many starts (the screening); the interpreted functions
     where no compiler works (with a warning) or ``PLANNER_CODEGEN=0``."""
-
-
-CODEGEN_FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off")
-"""No ``-ffast-math`` and no contraction into fused multiply-adds: the compiled functions then
-round exactly as CasADi's virtual machine does, so a solve takes the same path either way
-(tests/test_search.py compares the iterates)."""
 
 
 @dataclass
@@ -150,22 +145,15 @@ class Solver:
             problem = scaled_nlp(problem, {}, self.scale)[0]
         try:
             self.nlpsol = ca.nlpsol("nlp", settings.name, problem, opts)
-            self.compiled = False
+            compiled = None
             if settings.codegen and nlp_codegen_enabled():
-                self._compile(opts)
+                compiled = compiled_nlpsol("nlp", settings.name, self.nlpsol, opts, EXACT_FLAGS)
+            self.compiled = compiled is not None
+            if compiled is not None:
+                self.nlpsol = compiled
         except RuntimeError as exc:
             raise SolveError(f"solver {settings.name}: {exc}") from exc
         self.build_time_s = time.perf_counter() - t0
-
-    def _compile(self, opts: dict[str, Any]) -> None:
-        """Replace the solver by one on the compiled library of its functions (the same
-        functions, by name: f, g, grad_f, jac_g, hess_l), when a compiler works."""
-        library = compile_nlp_functions(self.nlpsol, CODEGEN_FLAGS)
-        if library is None:
-            return
-        table = {k: v for k, v in opts.items() if k not in ("expand", "grad_f", "jac_g", "hess_lag")}
-        self.nlpsol = ca.nlpsol("nlp", self.settings.name, str(library), table)
-        self.compiled = True
 
     def solve(
         self,
