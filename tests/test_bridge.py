@@ -176,3 +176,83 @@ def test_invalid_urdf_reaching_the_extension_raises_robot_error():
         _bridge.generate(
             robot.urdf_xml, gravity=[0, 0, -9.81], armature=[0.0], locked_joints=["nope"], reference_q=[0, 0]
         )
+
+
+def _every_joint_type_urdf(base: str) -> str:
+    """A chain on a `base` root joint (floating or planar) with every other joint type a URDF has,
+    on aligned and unaligned axes: continuous, prismatic, revolute (-z, x) and a fixed joint."""
+
+    def link(name: str, mass: float) -> str:
+        return (
+            f'<link name="{name}"><inertial><origin xyz="0.02 -0.01 -0.2" rpy="0.1 0.2 0.3"/>'
+            f'<mass value="{mass}"/><inertia ixx="0.011" ixy="0.001" ixz="0" iyy="0.021" iyz="0.002" '
+            'izz="0.031"/></inertial></link>'
+        )
+
+    def joint(name, kind, parent, child, axis, xyz="0 0 -0.3"):
+        limit = (
+            '<limit lower="-1" upper="1" effort="5" velocity="3"/>'
+            if kind in ("revolute", "prismatic")
+            else ""
+        )
+        return (
+            f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}" rpy="0.1 0 0.2"/><axis xyz="{axis}"/>{limit}</joint>'
+        )
+
+    links = "".join(
+        link(n, m)
+        for n, m in [("base", 2.0), ("l1", 1.0), ("l2", 0.8), ("l3", 0.6), ("l4", 0.5), ("tip", 0.1)]
+    )
+    joints = "".join(
+        [
+            f'<joint name="root" type="{base}"><parent link="world"/><child link="base"/></joint>',
+            joint("j1", "continuous", "base", "l1", "0.6 0 0.8"),
+            joint("j2", "prismatic", "l1", "l2", "0 1 1"),
+            joint("j3", "revolute", "l2", "l3", "0 0 -1"),
+            joint("j4", "revolute", "l3", "l4", "1 0 0"),
+            joint("j5", "fixed", "l4", "tip", "1 0 0"),
+        ]
+    )
+    return f'<robot name="every_joint_{base}"><link name="world"/>{links}{joints}</robot>'
+
+
+@pytest.mark.parametrize("base", ["floating", "planar"])
+def test_every_urdf_joint_type_reaches_the_symbolic_model(base):
+    """The bridge instantiates Pinocchio's algorithms on casadi::SX for the joint types a URDF
+    can yield only (src/bridge.hpp's collection: 14 of the 25 types of Pinocchio's default one, which
+    more than halves the compile time of the four SX files). Claim: a robot with every URDF joint type
+    (a floating or planar root joint, continuous, prismatic and revolute joints on aligned and
+    unaligned axes, a fixed joint) gets every bridge function, equal to Pinocchio's numeric
+    algorithms on 20 random states to 1e-9 relative; a model one body mass apart (the damaged
+    reference) is rejected by the same comparison."""
+    from planner import _bridge
+
+    xml = _every_joint_type_urdf(base)
+    model = pin.buildModelFromXML(xml)
+    model.gravity.linear[:] = [0, 0, -9.81]
+    assert model.nv == {"floating": 6, "planar": 3}[base] + 4
+    out = _bridge.generate(xml, gravity=[0, 0, -9.81], armature=[0.0] * model.nv, use_cache=False)
+    functions = _bridge.function_set(out)
+    model.lowerPositionLimit[:] = np.maximum(model.lowerPositionLimit, -2.0)
+    model.upperPositionLimit[:] = np.minimum(model.upperPositionLimit, 2.0)
+    rng = np.random.default_rng(17)
+    pin.seed(17)
+    damaged = model.copy()
+    damaged.inertias[3].mass *= 1.01
+    for k in range(20):
+        q = pin.randomConfiguration(model)
+        v, tau, a = (rng.uniform(-2, 2, model.nv) for _ in range(3))
+        sym = symbolic_results(functions, q, v, tau, a)
+        for name, value in numeric_reference(model, q, v, tau, a).items():
+            if name == "frame_placement":
+                assert_close(sym[name][0], value[0], f"{base} {name} p, state {k}")
+                assert_close(sym[name][1], value[1], f"{base} {name} R, state {k}")
+            else:
+                assert_close(sym[name], value, f"{base} {name}, state {k}")
+        with pytest.raises(AssertionError, match="relative error"):
+            assert_close(
+                sym["forward_dynamics"],
+                numeric_reference(damaged, q, v, tau, a)["forward_dynamics"],
+                "damaged",
+            )

@@ -53,6 +53,9 @@ target_compile_definitions(_core PRIVATE
   BOOST_FUSION_INVOKE_MAX_ARITY=12
   PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
   PINOCCHIO_WITH_URDFDOM
+  # The bridge's joint collection (src/bridge.hpp) has no mimic joint: Pinocchio's
+  # boost::get<JointModelMimic> then returns null instead of failing to compile.
+  BOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT
   PINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
   PINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0
   PINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0)

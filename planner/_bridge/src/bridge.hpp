@@ -16,8 +16,40 @@
 namespace planner_bridge {
 
 using SX = casadi::SX;
-using ModelSX = pinocchio::ModelTpl<SX>;
-using DataSX = pinocchio::DataTpl<SX>;
+
+/// The joint types a URDF can produce (Pinocchio's parser maps revolute, continuous, prismatic,
+/// floating and planar joints onto these; fixed joints become frames). Pinocchio's default
+/// collection also holds spherical, helical, universal, ellipsoid, translation, composite and
+/// mimic joints, and every algorithm is instantiated for every type of its model's collection:
+/// on casadi::SX that was most of the bridge's compile time. The arithmetic of each joint type
+/// is the same class in both collections, so the expressions are the same.
+template <typename S, int O>
+struct UrdfJointCollectionTpl {
+  typedef S Scalar;
+  static constexpr int Options = O;
+  typedef pinocchio::JointCollectionDefaultTpl<S, O> Default;
+  typedef boost::variant<
+      typename Default::JointModelRX, typename Default::JointModelRY, typename Default::JointModelRZ,
+      typename Default::JointModelFreeFlyer, typename Default::JointModelPlanar,
+      typename Default::JointModelRevoluteUnaligned, typename Default::JointModelPX,
+      typename Default::JointModelPY, typename Default::JointModelPZ,
+      typename Default::JointModelPrismaticUnaligned, typename Default::JointModelRUBX,
+      typename Default::JointModelRUBY, typename Default::JointModelRUBZ,
+      typename Default::JointModelRevoluteUnboundedUnaligned>
+      JointModelVariant;
+  typedef boost::variant<
+      typename Default::JointDataRX, typename Default::JointDataRY, typename Default::JointDataRZ,
+      typename Default::JointDataFreeFlyer, typename Default::JointDataPlanar,
+      typename Default::JointDataRevoluteUnaligned, typename Default::JointDataPX,
+      typename Default::JointDataPY, typename Default::JointDataPZ,
+      typename Default::JointDataPrismaticUnaligned, typename Default::JointDataRUBX,
+      typename Default::JointDataRUBY, typename Default::JointDataRUBZ,
+      typename Default::JointDataRevoluteUnboundedUnaligned>
+      JointDataVariant;
+};
+
+using ModelSX = pinocchio::ModelTpl<SX, 0, UrdfJointCollectionTpl>;
+using DataSX = pinocchio::DataTpl<SX, 0, UrdfJointCollectionTpl>;
 using VectorSX = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
 using MatrixSX = Eigen::Matrix<SX, Eigen::Dynamic, Eigen::Dynamic>;
 

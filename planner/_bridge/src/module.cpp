@@ -103,7 +103,13 @@ nb::dict generate(const std::string& urdf_xml, const std::vector<double>& gravit
   } catch (const std::exception& e) {
     throw nb::value_error(e.what());
   }
-  const ModelSX model_sx = model.cast<SX>();
+  pinocchio::ModelTpl<double, 0, UrdfJointCollectionTpl> urdf_model;
+  try {
+    urdf_model = model;  // Pinocchio's copy across joint collections
+  } catch (const std::invalid_argument& e) {
+    throw nb::value_error(e.what());  // a joint type no URDF yields: "<type> not contained in ..."
+  }
+  const ModelSX model_sx = urdf_model.cast<SX>();
 
   // The 10 standard inertial parameters of every body (Inertia::toDynamicParameters order:
   // m, m c, then the rotational inertia about the joint frame origin: xx, xy, yy, xz, yz, zz).
