@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -197,3 +204,37 @@ def test_switch_aligned_refinement_finds_the_exact_bang_bang_time():
     switch = breaks[int(np.argmax(U < 0))]
     assert abs(switch - 1.0) < 1e-9
     np.testing.assert_allclose(np.abs(U), 1.0, atol=1e-8)
+
+
+_BLAS_PROBE = """
+import ctypes, json, casadi as ca
+from planner.ocp.options import nlp_options
+x = ca.SX.sym("x")
+solver = ca.nlpsol("s", "ipopt", {"x": x, "f": (x - 1) ** 2}, nlp_options("ipopt", 10, 1e-8))
+solver(x0=0)
+mapped = sorted({l.split()[-1] for l in open("/proc/self/maps") if "casadi-tp-openblas" in l})
+threads = ctypes.CDLL(mapped[0]).openblas_get_num_threads() if len(mapped) == 1 else None
+print(json.dumps({"mapped": mapped, "threads": threads}))
+"""
+
+
+@pytest.mark.skipif(
+    not Path("/proc/self/maps").exists() or (os.cpu_count() or 1) < 2,
+    reason="needs Linux's /proc and 2+ cores (one thread is the default of a 1-core machine)",
+)
+@pytest.mark.parametrize("user_threads", [None, "2"])
+def test_ipopt_factorizes_on_one_blas_thread_unless_the_user_chose(user_threads):
+    """planner/_blas.py: the OpenBLAS inside the casadi wheel, which IPOPT's MUMPS runs on, starts
+    one thread per core; a solver made with the planner's IPOPT options runs it on one (the
+    library IPOPT loaded: the only one of its copies mapped). With OPENBLAS_NUM_THREADS=2 set
+    (the damaged case for this check: the thread count the check reads is the user's) it stays
+    at 2: the user's choice stands."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    if user_threads is not None:
+        env["OPENBLAS_NUM_THREADS"] = user_threads
+    out = subprocess.run(
+        [sys.executable, "-c", _BLAS_PROBE], env=env, capture_output=True, text=True, check=True
+    )
+    probe = json.loads(out.stdout.strip().splitlines()[-1])
+    assert len(probe["mapped"]) == 1 and re.search(r"\.so\.\d+$", probe["mapped"][0]), probe
+    assert probe["threads"] == (1 if user_threads is None else int(user_threads)), probe

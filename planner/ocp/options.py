@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
+from .._blas import single_threaded_solver_blas
 from ..options import QP_SOLVERS  # noqa: F401  (one list, casadi-free)
 
 if TYPE_CHECKING:
@@ -75,7 +76,9 @@ def nlp_options(
     qpsol_options: Mapping[str, Any] | None = None,
     **nlpsol: Any,
 ) -> dict[str, Any]:
-    """The ``casadi.nlpsol`` options of solver ``name`` (one of :data:`NLP_SOLVERS`), quiet.
+    """The ``casadi.nlpsol`` options of solver ``name`` (one of :data:`NLP_SOLVERS`), quiet. For
+    IPOPT it also sets the OpenBLAS of its linear solver to one thread, once per process
+    (:func:`planner._blas.single_threaded_solver_blas`, which says why).
 
     Args:
         max_iterations: the iteration cap [-]; tolerance: the convergence tolerance [-]
@@ -86,6 +89,8 @@ def nlp_options(
         nlpsol: options of CasADi's nlpsol itself (``expand``, ``equality``, ``hess_lag``, ...).
     """
     table = dict(table or {})
+    if name == "ipopt":
+        single_threaded_solver_blas()  # MUMPS on one BLAS thread: planner/_blas.py
     if name in ("ipopt", "fatrop"):
         quiet = {"print_level": 0, "sb": "yes"} if name == "ipopt" else {"print_level": 0}
         outer: dict[str, Any] = {"print_time": False}
