@@ -14,7 +14,8 @@ import shutil
 import subprocess
 import tempfile
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import casadi as ca
@@ -88,25 +89,46 @@ def compile_library(
         library = root / key / f"lib{name}.so"
         if library.is_file():
             return library
-        partial = Path(tmp) / library.name
-        try:
-            subprocess.run(
-                [cc, *flags, "-fPIC", "-shared", "-o", str(partial), str(source), "-lm"],
-                check=True,
-                capture_output=True,
-                text=True,
-            )
-        except (OSError, subprocess.CalledProcessError) as exc:
-            detail = getattr(exc, "stderr", "") or str(exc)
-            warnings.warn(
-                f"compiling {what} failed ({detail.strip()[:300]}): using the interpreted {what}",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-            return None
-        library.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(partial, library)  # atomic: a concurrent build never sees half a library
+        with _exclusive(root / f"{key}.lock"):  # the screening's workers ask for the same library at once
+            if library.is_file():  # another process compiled it while this one waited
+                return library
+            partial = Path(tmp) / library.name
+            try:
+                subprocess.run(
+                    [cc, *flags, "-fPIC", "-shared", "-o", str(partial), str(source), "-lm"],
+                    check=True,
+                    capture_output=True,
+                    text=True,
+                )
+            except (OSError, subprocess.CalledProcessError) as exc:
+                detail = getattr(exc, "stderr", "") or str(exc)
+                warnings.warn(
+                    f"compiling {what} failed ({detail.strip()[:300]}): using the interpreted {what}",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+                return None
+            library.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(partial, library)  # atomic: a reader never sees half a library
     return library
+
+
+@contextmanager
+def _exclusive(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path`` (created if missing) for the ``with`` block: the processes of
+    a screening that need the same library compile it once, the others wait and load it. Where
+    ``fcntl`` is missing (Windows) each process compiles its own copy, as before."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def compile_nlp_functions(solver: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS) -> Path | None:

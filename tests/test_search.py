@@ -4,9 +4,11 @@ starts, NaN-safe screening in worker processes, and the wall-time budget."""
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -171,6 +173,41 @@ def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit(m
     assert not np.array_equal(nudged.result.w, a.result.w)
     monkeypatch.setenv("PLANNER_CODEGEN", "0")
     assert not ocp_solver(coarse, task, codegen=True).solver(fractions)[1].compiled
+
+
+def _compile_after(barrier, cache: str) -> tuple[int, str]:
+    """(compiler runs, library path) of one process compiling a function once the barrier opens."""
+    import casadi as ca
+
+    from planner import codegen
+
+    os.environ["PLANNER_CACHE_DIR"] = cache
+    runs = []
+    real = codegen.subprocess.run
+    codegen.subprocess.run = lambda *a, **k: runs.append(1) or real(*a, **k)
+    x = ca.SX.sym("x", 40)
+    f = ca.Function("f", [x], [ca.sumsqr(ca.sin(x) * ca.cos(x[::-1]))])
+    barrier.wait()
+    library = codegen.compile_library([f], "lockcheck", codegen.EXACT_FLAGS)
+    return len(runs), str(library)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="fcntl locks (Windows compiles one copy per process)")
+def test_processes_that_need_the_same_library_compile_it_once(tmp_path):
+    """The workers of a screening build the same coarse NLP at the same moment: the first compiles
+    its library (about 2 s for Spong's, 7 s for book 4.4's), the others wait for it and load the
+    same file instead of compiling copies. Three forked processes released by one barrier: one
+    compiler run in all, one library path. Without the lock each process finds no library and
+    compiles (three runs): the check fails then."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork")
+    with context.Manager() as manager:
+        barrier = manager.Barrier(3)
+        with context.Pool(3) as pool:
+            results = pool.starmap(_compile_after, [(barrier, str(tmp_path / "cache"))] * 3)
+    assert sum(runs for runs, _ in results) == 1, results
+    assert len({path for _, path in results}) == 1 and Path(results[0][1]).is_file()
 
 
 def test_a_spent_time_budget_stops_the_plan_with_its_reason():
