@@ -25,9 +25,23 @@ def problem(name: str) -> Problem:
     return Problem.from_yaml(ROOT / "problems" / f"{name}.yaml")
 
 
+_PLANS: dict[str, object] = {}
+
+
+def planned(p: Problem):
+    """``plan(p)``, computed once per module for the same problem content: the module fixtures
+    below and the CLI test of the same shipped file (`planner solve` plans exactly this problem)
+    share one plan instead of computing it twice. Problems changed by a test (N, perturbations)
+    have other content and plan afresh."""
+    key = p.model_dump_json()
+    if key not in _PLANS:
+        _PLANS[key] = plan(p)
+    return _PLANS[key]
+
+
 @pytest.fixture(scope="module")
 def book_3_2():
-    return plan(problem("book_3_2_rewinding_acrobot"))
+    return planned(problem("book_3_2_rewinding_acrobot"))
 
 
 def test_book_3_2_settling_time_is_irregular_in_mu():
@@ -137,8 +151,12 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     trajectory.csv against the problem (re-read from the file at its 1 ms samples, with the
     open-loop re-simulation) exits 0: every item within its tolerance. Its damaged inputs are in
     tests/test_check.py."""
+    import planner.planning
+
     out = tmp_path / name
-    code = main(["solve", str(ROOT / "problems" / f"{name}.yaml"), "--out", str(out), "--quiet"])
+    with pytest.MonkeyPatch.context() as patch:  # the module's one plan of this file (planned)
+        patch.setattr(planner.planning, "plan", lambda p, **_options: planned(p))
+        code = main(["solve", str(ROOT / "problems" / f"{name}.yaml"), "--out", str(out), "--quiet"])
     capsys.readouterr()
     summary = json.loads((out / "summary.json").read_text())
     assert code == 0, summary["reason"]
@@ -156,12 +174,12 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def spong():
-    return plan(problem("spong_acrobot_min_time"))
+    return planned(problem("spong_acrobot_min_time"))
 
 
 @pytest.fixture(scope="module")
 def book_3_1():
-    return plan(problem("book_3_1_pendubot_swing_up"))
+    return planned(problem("book_3_1_pendubot_swing_up"))
 
 
 FRAGILITY_REFERENCE = {
