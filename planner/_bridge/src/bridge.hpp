@@ -17,6 +17,16 @@ namespace planner_bridge {
 
 using SX = casadi::SX;
 
+// The joint types by their names in JointCollectionDefaultTpl, once for models and data
+// (K is JointModel or JointData).
+#define PLANNER_URDF_JOINTS(K)                                                                   \
+  typename Default::K##RX, typename Default::K##RY, typename Default::K##RZ,                   \
+      typename Default::K##FreeFlyer, typename Default::K##Planar,                             \
+      typename Default::K##RevoluteUnaligned, typename Default::K##PX, typename Default::K##PY, \
+      typename Default::K##PZ, typename Default::K##PrismaticUnaligned,                        \
+      typename Default::K##RUBX, typename Default::K##RUBY, typename Default::K##RUBZ,          \
+      typename Default::K##RevoluteUnboundedUnaligned
+
 /// The joint types a URDF can produce (Pinocchio's parser maps revolute, continuous, prismatic,
 /// floating and planar joints onto these; fixed joints become frames). Pinocchio's default
 /// collection also holds spherical, helical, universal, ellipsoid, translation, composite and
@@ -28,25 +38,11 @@ struct UrdfJointCollectionTpl {
   typedef S Scalar;
   static constexpr int Options = O;
   typedef pinocchio::JointCollectionDefaultTpl<S, O> Default;
-  typedef boost::variant<
-      typename Default::JointModelRX, typename Default::JointModelRY, typename Default::JointModelRZ,
-      typename Default::JointModelFreeFlyer, typename Default::JointModelPlanar,
-      typename Default::JointModelRevoluteUnaligned, typename Default::JointModelPX,
-      typename Default::JointModelPY, typename Default::JointModelPZ,
-      typename Default::JointModelPrismaticUnaligned, typename Default::JointModelRUBX,
-      typename Default::JointModelRUBY, typename Default::JointModelRUBZ,
-      typename Default::JointModelRevoluteUnboundedUnaligned>
-      JointModelVariant;
-  typedef boost::variant<
-      typename Default::JointDataRX, typename Default::JointDataRY, typename Default::JointDataRZ,
-      typename Default::JointDataFreeFlyer, typename Default::JointDataPlanar,
-      typename Default::JointDataRevoluteUnaligned, typename Default::JointDataPX,
-      typename Default::JointDataPY, typename Default::JointDataPZ,
-      typename Default::JointDataPrismaticUnaligned, typename Default::JointDataRUBX,
-      typename Default::JointDataRUBY, typename Default::JointDataRUBZ,
-      typename Default::JointDataRevoluteUnboundedUnaligned>
-      JointDataVariant;
+  typedef boost::variant<PLANNER_URDF_JOINTS(JointModel)> JointModelVariant;
+  typedef boost::variant<PLANNER_URDF_JOINTS(JointData)> JointDataVariant;
 };
+
+#undef PLANNER_URDF_JOINTS
 
 using ModelSX = pinocchio::ModelTpl<SX, 0, UrdfJointCollectionTpl>;
 using DataSX = pinocchio::DataTpl<SX, 0, UrdfJointCollectionTpl>;
