@@ -17,7 +17,7 @@ from ..problem import Problem
 from ..robot import Robot
 from .boundary import BoundaryValue, boundary_entries, fixed_values, wrap_constraints
 from .checks import check_boundary_within_limits, check_final_rest_is_held
-from .end_effector import EndPointTarget, end_effector_constraint
+from .end_effector import EndPointTarget, end_effector_constraint, final_configuration_guess
 from .entries import StateBound, bounds_of, guess_point
 from .objective import objective
 from .residual import passive_residual
@@ -161,14 +161,18 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     )
     if problem.transcription.scaling == "robot":
         ocp.x_scale, ocp.u_scale = variable_scales(robot, guess_point(initial), u_upper)
+    x0_guess, xT_guess = guess_point(initial), guess_point(final)
+    xT_guess[:nq] = final_configuration_guess(
+        problem, robot, final, xT_guess[:nq], x0_guess[:nq], (x_lower, x_upper)
+    )
     return TaskOCP(
         ocp=ocp,
         robot=robot,
         nu=nu,
         initial=initial,
         final=final,
-        x0_guess=guess_point(initial),
-        xT_guess=guess_point(final),
+        x0_guess=x0_guess,
+        xT_guess=xT_guess,
         u_bounds=(u_lower[:nu], u_upper[:nu]),
         x_bounds=(x_lower, x_upper),
         boundary=fixed_values(initial, final),
