@@ -476,6 +476,12 @@ class RandomPathSpec(StrictModel):
         description="horizons drawn log-uniformly in this range x the robot's horizon estimate [-]",
     )
     amplitude: Number = Field(1.0, gt=0, description="standard deviation of the path's sine amplitudes [rad]")
+    revolutions: Number = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="share of the starts followed by a copy that turns one joint (free to turn) a revolution or more and back [-]",
+    )
     intervals_per_period: int = Field(
         10, ge=2, description="coarse intervals per oscillation period over the longest horizon [-]"
     )

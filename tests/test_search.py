@@ -99,7 +99,7 @@ def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
     its velocity is the time derivative of its angles (central differences, 1e-6)."""
     problem, task = _task()
     guesses, scales = random_guesses(GuessRequest(problem, task))
-    assert len(guesses) == problem.initial_guess.random.starts
+    assert len(guesses) > problem.initial_guess.random.starts  # the plain paths and the turned copies
     lo, hi = (f * scales.horizon for f in problem.initial_guess.random.horizons)
     for guess in guesses:
         assert lo * (1 - 1e-12) <= guess.T <= hi * (1 + 1e-12)
@@ -114,6 +114,80 @@ def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
     bad = random_path(task.x0_guess, task.xT_guess, 3.0, np.ones((2, 2)), task.ocp.nu, "bad")
     bent = Guess(lambda t: bad.state(t) + 0.1, bad.control, bad.T)
     assert not np.allclose(bent.state(np.array([0.0]))[0, :2], task.x0_guess[:2], atol=1e-12)
+
+
+def test_a_share_of_the_random_paths_turns_a_free_joint_around_and_back():
+    """The fastest swing-ups of the zoo's Acrobots turn the elbow a revolution and back (the
+    reference optima reach q2 = -7.0 rad on realaigym_acrobot, -9.1 rad on acrobot_unit). For a
+    share ``initial_guess.random.revolutions`` (0.5) of the plain starts, a copy that adds to one
+    joint a bump of pi to 3 pi rad follows the plain starts, which stay those of
+    ``revolutions: 0`` bit for bit. A joint whose position limits are less than 4 pi apart is
+    never turned."""
+    problem, task = _task()
+    guesses, _ = random_guesses(GuessRequest(problem, task))
+    plain_problem = Problem.from_text(MINIMAL + "initial_guess: {random: {revolutions: 0}}\n")
+    plain, _ = random_guesses(GuessRequest(plain_problem, task))
+    starts = problem.initial_guess.random.starts
+    assert len(plain) == starts
+    s = np.linspace(0.0, 1.0, 401)
+    for guess, base in zip(guesses[:starts], plain, strict=True):
+        assert guess.T == base.T and guess.label == base.label
+        assert np.array_equal(guess.state(s * guess.T), base.state(s * base.T))
+    copies = guesses[starts:]
+    assert 0.3 * starts <= len(copies) <= 0.7 * starts, len(copies)
+    by_label = {g.label.rsplit(")", 1)[0]: g for g in plain}
+    turned: dict[int, int] = {}
+    for copy in copies:
+        assert "around" in copy.label
+        base = by_label[copy.label.split(", joint")[0]]
+        assert copy.T == base.T
+        dq = copy.state(s * copy.T)[:, :2] - base.state(s * base.T)[:, :2]
+        joint = int(np.argmax(np.abs(dq).max(axis=0)))
+        assert np.abs(dq[:, 1 - joint]).max() == 0.0, copy.label
+        assert math.pi * (1 - 1e-9) <= np.abs(dq[:, joint]).max() <= 3 * math.pi * (1 + 1e-9), copy.label
+        turned[joint] = turned.get(joint, 0) + 1
+    assert set(turned) == {0, 1}, turned
+    # joint 2 limited to [-3, 3] rad: only joint 1 turns
+    limited = MINIMAL.replace("{effort_limit: 8.0}", "{effort_limit: 8.0, position_limits: [-3, 3]}")
+    problem, task = _task(limited)
+    labels = [g.label for g in random_guesses(GuessRequest(problem, task))[0]]
+    assert any("joint 1 around" in label for label in labels)
+    assert not any("joint 2 around" in label for label in labels), labels
+
+
+PAA_TO_POINT = """
+name: paa_to_point
+robot: {name: planar_paa}
+task:
+  kind: rest_to_rest
+  initial: {q: [0, 0, 0], v: 0}
+  final: {v: 0, end_effector: {frame: tip, position: [1.7, -1.2, free]}}
+objective: {effort: 1.0}
+horizon: {T: 5.0}
+"""
+
+
+def test_the_guesses_of_a_free_final_configuration_put_the_end_effector_on_its_target():
+    """A rest-to-rest task to an end-effector point leaves the final angles free. The guesses
+    (random paths, the straight line) end at a configuration whose tip is on the target (1e-9 m,
+    Pinocchio's frame placement), not at q = 0, which would send every path back to the start.
+    Final angles with bounds of their own keep the middle of their bounds; a target out of reach
+    leaves the guess at q = 0 (the OCP's constraint still holds the target)."""
+    problem, task = _task(PAA_TO_POINT)
+    robot = task.robot
+    qT = task.xT_guess[: robot.nq]
+    tip = robot.frame_placement_numeric(qT, "tip")[0]
+    assert np.linalg.norm(tip[:2] - [1.7, -1.2]) <= 1e-9, tip
+    assert np.array_equal(task.xT_guess[robot.nq :], np.zeros(robot.nv))
+    path = random_guesses(GuessRequest(problem, task))[0][0]
+    assert np.allclose(path.state(np.array([path.T]))[0, : robot.nq], qT, atol=1e-12)
+    bounded = PAA_TO_POINT.replace("final: {v: 0,", "final: {q: {joint1: {min: -1.1, max: -0.9}}, v: 0,")
+    _, task = _task(bounded)
+    assert task.xT_guess[0] == pytest.approx(-1.0, abs=1e-15)
+    tip = task.robot.frame_placement_numeric(task.xT_guess[:3], "tip")[0]
+    assert np.linalg.norm(tip[:2] - [1.7, -1.2]) <= 1e-9, tip
+    _, far = _task(PAA_TO_POINT.replace("[1.7, -1.2, free]", "[10.0, 10.0, free]"))
+    assert np.array_equal(far.xT_guess, np.zeros(2 * robot.nq))
 
 
 def test_screening_discards_and_counts_starts_that_evaluate_to_nan():

@@ -9,7 +9,12 @@ robot (:mod:`planner.guesses.scales`) instead of from a book: each start is a pa
 with rho(s) = s for every other start and, for the others, a swing of growing amplitude that turns
 back 1 to about 2 T / period times before it arrives (:func:`_progress`), a_k ~ N(0, amplitude^2)
 rad per joint, its consistent velocities, zero torque, and a horizon
-T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. K, the number of
+T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. For a share ``revolutions``
+of these starts, a copy that adds to one joint a full-revolution excursion (a raised-cosine bump of
+pi to 3 pi rad, :func:`_excursion`) follows them all: the fastest swing-ups of the zoo's Acrobots
+turn the elbow once around and back (the reference optima reach q2 = -7.0 and -9.1 rad), which
+paths of 1 rad waves never start near; screened after the plain starts, the copies run only when
+those have not agreed on a best basin. K, the number of
 half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up that needs several
 pumps starts from paths that swing). The paths satisfy the boundary states but not the dynamics:
 the coarse collocation solves of the screening make them dynamic, and the best basins reached
@@ -23,6 +28,7 @@ import math
 import numpy as np
 
 from ..ocp.guess import Guess
+from ..tasks import TaskOCP
 from .base import GuessRequest, Provided
 from .scales import Scales, robot_scales
 
@@ -42,6 +48,20 @@ def _progress(s: np.ndarray, swings: int) -> tuple[np.ndarray, np.ndarray]:
     return rho, drho
 
 
+def _excursion(s: np.ndarray, centre: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """b(s) and d b / ds of the raised-cosine bump (1 + cos(pi z)) / 2, z = (s - centre) / width,
+    zero outside |z| < 1 (b = 1 at the centre; smooth: b and b' vanish at the edges)."""
+    z = (s - centre) / width
+    inside = np.abs(z) < 1.0
+    b = np.where(inside, 0.5 * (1.0 + np.cos(math.pi * z)), 0.0)
+    db = np.where(inside, -0.5 * math.pi * np.sin(math.pi * z) / width, 0.0)
+    return b, db
+
+
+Excursion = tuple[int, float, float, float]
+"""(joint index, amplitude [rad], centre, half-width) of a bump in s = t / T."""
+
+
 def random_path(
     x0: np.ndarray,
     xT: np.ndarray,
@@ -50,9 +70,11 @@ def random_path(
     nu: int,
     label: str,
     swings: int = 0,
+    excursion: Excursion | None = None,
 ) -> Guess:
     """The guess q(s) = q0 + (qT - q0) rho(s) + sum_k a_k sin(k pi s) (``amplitudes``: K x nq;
-    rho: see :func:`_progress`)."""
+    rho: see :func:`_progress`), plus ``A b(s)`` on one joint for an ``excursion`` (joint, A,
+    centre, half-width; b: :func:`_excursion`)."""
     nq = len(x0) // 2
     q0, qT = np.asarray(x0[:nq], dtype=float), np.asarray(xT[:nq], dtype=float)
     k = np.arange(1, amplitudes.shape[0] + 1, dtype=float)
@@ -64,6 +86,11 @@ def random_path(
         slopes = math.pi * k[None, :] * np.cos(math.pi * s * k[None, :])
         q = q0 + rho * (qT - q0) + waves @ amplitudes
         v = (drho * (qT - q0) + slopes @ amplitudes) / T
+        if excursion is not None:
+            joint, amplitude, centre, width = excursion
+            b, db = _excursion(s[:, 0], centre, width)
+            q[:, joint] += amplitude * b
+            v[:, joint] += amplitude * db / T
         return np.hstack([q, v])
 
     return Guess(state, lambda t: np.zeros((len(np.atleast_1d(t)), nu)), T, label)
@@ -85,16 +112,38 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
     low, high = (math.log(f * scales.horizon) for f in spec.horizons)
     lo_T, hi_T = task.ocp.T_bounds
     nq = task.robot.nq
-    guesses = []
+    turning = _turning_joints(task)
+    revolutions = np.random.default_rng([spec.seed, 1])  # apart: the plain starts stay as they were
+    guesses, turned = [], []
     for i in range(spec.starts):
         T = float(np.clip(math.exp(rng.uniform(low, high)), lo_T, hi_T)) if task.ocp.T is None else task.ocp.T
         swings = 1 if scales.period is None else max(1, round(2.0 * T / scales.period))
         K = int(rng.integers(1, swings + 2))
         amplitudes = rng.normal(0.0, spec.amplitude, (K, nq))
         turns = int(rng.integers(1, swings + 1)) if i % 2 else 0  # every other start swings
-        label = f"random {i + 1} (T = {T:.3g} s, {K} waves" + (f", {turns} turns)" if turns else ")")
-        guesses.append(random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label, turns))
-    return guesses, scales
+        label = f"random {i + 1} (T = {T:.3g} s, {K} waves" + (f", {turns} turns" if turns else "")
+        guesses.append(
+            random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label + ")", turns)
+        )
+        draw = revolutions.uniform(size=6)  # drawn for every start: each start's draw is its own
+        if turning and draw[0] < spec.revolutions:
+            joint = turning[min(int(draw[1] * len(turning)), len(turning) - 1)]
+            amplitude = math.copysign(math.pi * (1.0 + 2.0 * draw[2]), draw[3] - 0.5)
+            centre = 0.3 + 0.5 * draw[4]  # the bump inside (0, 1): the boundary states stay exact
+            excursion = (joint, amplitude, centre, (0.5 + 0.5 * draw[5]) * min(centre, 1.0 - centre))
+            label += f", joint {joint + 1} around by {amplitude:.2g} rad)"
+            turned.append(
+                random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label, turns, excursion)
+            )
+    return guesses + turned, scales
+
+
+def _turning_joints(task: TaskOCP) -> list[int]:
+    """The joints free to turn a revolution and back in a path: position bounds at least 4 pi
+    apart (unbounded: continuous joints, or +-pi URDF limits read as none)."""
+    nq = task.robot.nq
+    lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
+    return [j for j in range(nq) if upper[j] - lower[j] >= 4.0 * math.pi]
 
 
 def provide(request: GuessRequest) -> Provided:
