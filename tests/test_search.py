@@ -119,10 +119,10 @@ def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
 def test_a_share_of_the_random_paths_turns_a_free_joint_around_and_back():
     """The fastest swing-ups of the zoo's Acrobots turn the elbow a revolution and back (the
     reference optima reach q2 = -7.0 rad on realaigym_acrobot, -9.1 rad on acrobot_unit). For a
-    share ``initial_guess.random.revolutions`` (0.5) of the plain starts, a copy that adds to one
-    joint a bump of pi to 3 pi rad follows the plain starts, which stay those of
-    ``revolutions: 0`` bit for bit. A joint whose position limits are less than 4 pi apart is
-    never turned."""
+    share ``initial_guess.random.revolutions`` (0.5) of the plain starts, those whose drawn joint
+    is not the base, a copy that adds to that joint a bump of pi to 3 pi rad follows the plain
+    starts, which stay those of ``revolutions: 0`` bit for bit. A joint whose position limits are
+    less than 4 pi apart is never turned."""
     problem, task = _task()
     guesses, _ = random_guesses(GuessRequest(problem, task))
     plain_problem = Problem.from_text(MINIMAL + "initial_guess: {random: {revolutions: 0}}\n")
@@ -134,7 +134,7 @@ def test_a_share_of_the_random_paths_turns_a_free_joint_around_and_back():
         assert guess.T == base.T and guess.label == base.label
         assert np.array_equal(guess.state(s * guess.T), base.state(s * base.T))
     copies = guesses[starts:]
-    assert 0.3 * starts <= len(copies) <= 0.7 * starts, len(copies)
+    assert 0.1 * starts <= len(copies) <= 0.6 * starts, len(copies)  # 0.5 x 1/2 expected: 15 here
     by_label = {g.label.rsplit(")", 1)[0]: g for g in plain}
     turned: dict[int, int] = {}
     for copy in copies:
@@ -146,13 +146,11 @@ def test_a_share_of_the_random_paths_turns_a_free_joint_around_and_back():
         assert np.abs(dq[:, 1 - joint]).max() == 0.0, copy.label
         assert math.pi * (1 - 1e-9) <= np.abs(dq[:, joint]).max() <= 3 * math.pi * (1 + 1e-9), copy.label
         turned[joint] = turned.get(joint, 0) + 1
-    assert set(turned) == {0, 1}, turned
-    # joint 2 limited to [-3, 3] rad: only joint 1 turns
+    assert set(turned) == {1}, turned  # the elbow; the base is not turned
+    # joint 2 limited to [-3, 3] rad: no joint but the base may turn, so no copies
     limited = MINIMAL.replace("{effort_limit: 8.0}", "{effort_limit: 8.0, position_limits: [-3, 3]}")
     problem, task = _task(limited)
-    labels = [g.label for g in random_guesses(GuessRequest(problem, task))[0]]
-    assert any("joint 1 around" in label for label in labels)
-    assert not any("joint 2 around" in label for label in labels), labels
+    assert len(random_guesses(GuessRequest(problem, task))[0]) == starts
 
 
 PAA_TO_POINT = """
@@ -221,6 +219,17 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     for a, b in zip(serial.rows, pooled.rows, strict=True):
         assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
         assert b["T"] == pytest.approx(a["T"], rel=1e-9)
+    # the pool is fed a batch ahead; a stop by agreement reads the starts in order up to the end
+    # of the batch where the rule first holds (here: one converged start), as in this process
+    # one by one, and cancels (or leaves unread) the starts queued behind them
+    more = random_guesses(GuessRequest(problem, task))[0][:8]
+    early = {"intervals": 30, "min_starts": 1, "agree": 1}
+    _, serial = screen(problem, task, more, schedule, overrides=early)
+    _, pooled = screen(problem, task, more, schedule, overrides=early, workers=2)
+    first = next(i for i, r in enumerate(pooled.rows) if r["success"])
+    assert len(serial.rows) == first + 1 and len(pooled.rows) == 2 * (first // 2 + 1) < len(more)
+    assert [r["label"] for r in pooled.rows] == [g.label for g in more[: len(pooled.rows)]]
+    assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows[: first + 1]]
 
 
 def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit(monkeypatch):

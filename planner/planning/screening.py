@@ -14,8 +14,9 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Executor
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,32 +106,39 @@ def coarse_problem(
 class _Serial:
     """The starts solved one by one in this process (the NLP built once)."""
 
+    lookahead = 0
+
     def __init__(self, coarse: Problem, task: TaskOCP) -> None:
         self.solver = ocp_solver(coarse, task, label=f"{coarse.name} (screening)", codegen=True)
         self.fractions = uniform_fractions(coarse.transcription.intervals)
         self.disc = self.solver.solver(self.fractions)[0]
 
-    def run(self, starts: list[np.ndarray], schedule: Schedule) -> list[OCPSolution]:
-        return [self.solver.solve(w0, self.fractions, schedule) for w0 in starts]
+    def submit(self, w0: np.ndarray, schedule: Schedule) -> Future:
+        future: Future = Future()
+        future.set_result(self.solver.solve(w0, self.fractions, schedule))
+        return future
+
+    def solution(self, future: Future) -> OCPSolution:
+        return future.result()
 
 
 class _Pooled:
-    """The starts solved as independent tasks of an executor (see :mod:`.parallel`)."""
+    """The starts solved as independent tasks of an executor (see :mod:`.parallel`). The pool is
+    kept fed one batch ahead (``lookahead``), so a worker whose start finished early takes the
+    next one instead of waiting for the slowest start of its batch; results are read in order."""
 
-    def __init__(self, coarse: Problem, task: TaskOCP, executor: Executor) -> None:
-        self.coarse, self.executor = coarse, executor
+    def __init__(self, coarse: Problem, task: TaskOCP, executor: Executor, batch: int) -> None:
+        self.coarse, self.executor, self.lookahead = coarse, executor, batch
         self.bound = tuple(float(b) for b in task.u_bounds[1])
         tr = coarse.transcription
         self.disc = transcription_of(tr).build(task.ocp, uniform_fractions(tr.intervals))
 
-    def run(self, starts: list[np.ndarray], schedule: Schedule) -> list[OCPSolution]:
-        jobs = [CoarseJob(self.coarse, self.bound, schedule, w0) for w0 in starts]
-        futures = [self.executor.submit(solve_start, job) for job in jobs]
-        out = []
-        for future in futures:
-            result, steps = future.result()
-            out.append(OCPSolution(self.disc, self.disc.unpack(result.w), result, steps))
-        return out
+    def submit(self, w0: np.ndarray, schedule: Schedule) -> Future:
+        return self.executor.submit(solve_start, CoarseJob(self.coarse, self.bound, schedule, w0))
+
+    def solution(self, future: Future) -> OCPSolution:
+        result, steps = future.result()
+        return OCPSolution(self.disc, self.disc.unpack(result.w), result, steps)
 
 
 # Longer than 60 lines: the loop of batches with its stop rules (agreement, budget) and the
@@ -153,9 +161,10 @@ def screen(
     ``overrides``: screening settings of the provider (``intervals``, ``agree``, ``min_starts``,
     ``keep_within``: keep a distinct basin only within this relative cost of the best).
     ``executor`` (or ``workers`` > 1: a local pool of that many processes) solves the starts as
-    independent tasks, ``workers`` at a time; the agreement rule is applied after each batch, so
-    the result does not depend on which worker finished first. ``budget``: no batch starts once
-    it is spent."""
+    independent tasks, one batch of ``workers`` queued ahead of the batch being read; the
+    agreement rule is applied after each batch of results in the order of ``guesses``, so the
+    result does not depend on which worker finished first (the queued starts the rule did not
+    need are cancelled, or run out unread). ``budget``: no batch is read once it is spent."""
     overrides = dict(overrides or {})
     intervals, keep_within = overrides.pop("intervals", None), overrides.pop("keep_within", math.inf)
     spec = problem.initial_guess.screening.model_copy(update=overrides)
@@ -166,8 +175,8 @@ def screen(
     with contextlib.ExitStack() as stack:
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
-        runner = _Pooled(coarse, task, executor) if executor is not None else _Serial(coarse, task)
         batch = max(1, workers if executor is not None else 1)
+        runner = _Pooled(coarse, task, executor, batch) if executor is not None else _Serial(coarse, task)
         record.workers = batch
         say(
             f"screening {len(guesses)} guesses on {record.transcription}"
@@ -175,13 +184,16 @@ def screen(
             + " ..."
         )
         found: list[tuple[float, OCPSolution, str]] = []
+        queued: deque[Future] = deque()
         for first in range(0, len(guesses), batch):
             chunk = guesses[first : first + batch]
             if budget is not None and not budget.allows(f"screening of {len(guesses) - first} starts"):
                 say(f"  time budget spent: {len(guesses) - first} starts not screened")
                 break
-            starts = [runner.disc.guess(g.state, g.control, g.T) for g in chunk]
-            for guess, solution in zip(chunk, runner.run(starts, schedule), strict=True):
+            for g in guesses[first + len(queued) : first + batch + runner.lookahead]:
+                queued.append(runner.submit(runner.disc.guess(g.state, g.control, g.T), schedule))
+            for guess in chunk:
+                solution = runner.solution(queued.popleft())
                 record.rows.append(
                     {
                         "label": guess.label,
@@ -201,6 +213,8 @@ def screen(
             if len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
                 record.stopped_early = len(record.rows) < len(guesses)
                 break
+        for future in queued:  # the starts ahead that the stop rule did not need
+            future.cancel()
     record.wall_time_s = time.perf_counter() - started
     counts = record.counts
     if counts["non_finite"]:
