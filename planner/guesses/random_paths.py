@@ -10,7 +10,8 @@ with rho(s) = s for every other start and, for the others, a swing of growing am
 back 1 to about 2 T / period times before it arrives (:func:`_progress`), a_k ~ N(0, amplitude^2)
 rad per joint, its consistent velocities, zero torque, and a horizon
 T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. For a share ``revolutions``
-of these starts, a copy that adds to one joint a full-revolution excursion (a raised-cosine bump of
+of these starts (those whose drawn joint is not the base joint), a copy that adds to that joint a
+full-revolution excursion (a raised-cosine bump of
 pi to 3 pi rad, :func:`_excursion`) follows them all: the fastest swing-ups of the zoo's Acrobots
 turn the elbow once around and back (the reference optima reach q2 = -7.0 and -9.1 rad), which
 paths of 1 rad waves never start near; screened after the plain starts, the copies run only when
@@ -126,8 +127,8 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
             random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label + ")", turns)
         )
         draw = revolutions.uniform(size=6)  # drawn for every start: each start's draw is its own
-        if turning and draw[0] < spec.revolutions:
-            joint = turning[min(int(draw[1] * len(turning)), len(turning) - 1)]
+        joint = turning[min(int(draw[1] * len(turning)), len(turning) - 1)] if turning else 0
+        if joint > 0 and draw[0] < spec.revolutions:  # the base joint once more around: see below
             amplitude = math.copysign(math.pi * (1.0 + 2.0 * draw[2]), draw[3] - 0.5)
             centre = 0.3 + 0.5 * draw[4]  # the bump inside (0, 1): the boundary states stay exact
             excursion = (joint, amplitude, centre, (0.5 + 0.5 * draw[5]) * min(centre, 1.0 - centre))
@@ -140,7 +141,11 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
 
 def _turning_joints(task: TaskOCP) -> list[int]:
     """The joints free to turn a revolution and back in a path: position bounds at least 4 pi
-    apart (unbounded: continuous joints, or +-pi URDF limits read as none)."""
+    apart (unbounded: continuous joints, or +-pi URDF limits read as none). A copy is made only
+    when the joint drawn among them is not the base joint (the first): the base turned once more
+    around is the swing-up's own motion repeated, and on the zoo no such copy ever won (the
+    winning copies of acrobot_large, acrobot_large_strong, acrobot_tiny_strong and
+    realaigym_acrobot all turn the elbow)."""
     nq = task.robot.nq
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
     return [j for j in range(nq) if upper[j] - lower[j] >= 4.0 * math.pi]
