@@ -480,7 +480,10 @@ class RandomPathSpec(StrictModel):
         0.5,
         ge=0,
         le=1,
-        description="share of the starts followed by a copy that turns one joint (free to turn) a revolution or more and back [-]",
+        description=(
+            "share of the starts followed by a copy that turns one joint free to turn, other than the base, "
+            "a revolution or more and back [-]"
+        ),
     )
     intervals_per_period: int = Field(
         10, ge=2, description="coarse intervals per oscillation period over the longest horizon [-]"

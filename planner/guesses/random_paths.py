@@ -11,15 +11,14 @@ back 1 to about 2 T / period times before it arrives (:func:`_progress`), a_k ~ 
 rad per joint, its consistent velocities, zero torque, and a horizon
 T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. For a share ``revolutions``
 of these starts (those whose drawn joint is not the base joint), a copy that adds to that joint a
-full-revolution excursion (a raised-cosine bump of
-pi to 3 pi rad, :func:`_excursion`) follows them all: the fastest swing-ups of the zoo's Acrobots
-turn the elbow once around and back (the reference optima reach q2 = -7.0 and -9.1 rad), which
-paths of 1 rad waves never start near; screened after the plain starts, the copies run only when
-those have not agreed on a best basin. K, the number of
-half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up that needs several
-pumps starts from paths that swing). The paths satisfy the boundary states but not the dynamics:
-the coarse collocation solves of the screening make them dynamic, and the best basins reached
-by several independent starts go on to the fine mesh.
+full-revolution excursion (a raised-cosine bump of pi to 3 pi rad, :func:`_excursion`) follows
+them all: the fastest swing-ups of the zoo's Acrobots turn the elbow once around and back (the
+reference optima reach q2 = -7.0 and -9.1 rad), which paths of 1 rad waves never start near;
+screened after the plain starts, the copies run only when those have not agreed on a best basin.
+K, the number of half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up
+that needs several pumps starts from paths that swing). The paths satisfy the boundary states
+but not the dynamics: the coarse collocation solves of the screening make them dynamic, and the
+best basins reached by several independent starts go on to the fine mesh.
 """
 
 from __future__ import annotations
