@@ -127,7 +127,9 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
         )
         draw = revolutions.uniform(size=6)  # drawn for every start: each start's draw is its own
         joint = turning[min(int(draw[1] * len(turning)), len(turning) - 1)] if turning else 0
-        if joint > 0 and draw[0] < spec.revolutions:  # the base joint once more around: see below
+        # not the base joint: turned once more around, it repeats the swing-up's own motion (on
+        # the zoo no such copy ever won; the winning copies all turn the elbow)
+        if joint > 0 and draw[0] < spec.revolutions:
             amplitude = math.copysign(math.pi * (1.0 + 2.0 * draw[2]), draw[3] - 0.5)
             centre = 0.3 + 0.5 * draw[4]  # the bump inside (0, 1): the boundary states stay exact
             excursion = (joint, amplitude, centre, (0.5 + 0.5 * draw[5]) * min(centre, 1.0 - centre))
@@ -140,11 +142,7 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
 
 def _turning_joints(task: TaskOCP) -> list[int]:
     """The joints free to turn a revolution and back in a path: position bounds at least 4 pi
-    apart (unbounded: continuous joints, or +-pi URDF limits read as none). A copy is made only
-    when the joint drawn among them is not the base joint (the first): the base turned once more
-    around is the swing-up's own motion repeated, and on the zoo no such copy ever won (the
-    winning copies of acrobot_large, acrobot_large_strong, acrobot_tiny_strong and
-    realaigym_acrobot all turn the elbow)."""
+    apart (unbounded: continuous joints, or +-pi URDF limits read as none)."""
     nq = task.robot.nq
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
     return [j for j in range(nq) if upper[j] - lower[j] >= 4.0 * math.pi]

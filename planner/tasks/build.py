@@ -159,9 +159,9 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         state_names=[f"q_{n}" for n in names] + [f"v_{n}" for n in names],
         control_names=[f"u_{n}" for n in robot.actuated] + [f"slack{i}" for i in range(2 * cost.slack)],
     )
-    if problem.transcription.scaling == "robot":
-        ocp.x_scale, ocp.u_scale = variable_scales(robot, guess_point(initial), u_upper)
     x0_guess, xT_guess = guess_point(initial), guess_point(final)
+    if problem.transcription.scaling == "robot":
+        ocp.x_scale, ocp.u_scale = variable_scales(robot, x0_guess, u_upper)
     xT_guess[:nq] = final_configuration_guess(
         problem, robot, final, xT_guess[:nq], x0_guess[:nq], (x_lower, x_upper)
     )

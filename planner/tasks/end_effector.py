@@ -23,6 +23,11 @@ class EndPointTarget(NamedTuple):
     """(x, y) [m] in the world frame."""
 
 
+def _position_entries(ee) -> list[StateBound]:
+    """The x, y, z entries of ``task.final.end_effector.position``."""
+    return parse_entries(ee.position, ["x", "y", "z"], None, "task.final.end_effector.position")
+
+
 def end_effector_constraint(
     problem: Problem, robot: Robot, x: ca.SX
 ) -> tuple[list[Constraint], EndPointTarget | None]:
@@ -35,7 +40,7 @@ def end_effector_constraint(
         fid = robot.frame_index(ee.frame)
     except RobotError as exc:
         raise ProblemError(f"field 'task.final.end_effector.frame': {exc}") from None
-    entries = parse_entries(ee.position, ["x", "y", "z"], None, "task.final.end_effector.position")
+    entries = _position_entries(ee)
     idx = [i for i, e in enumerate(entries) if e.lower > -np.inf or e.upper < np.inf]
     target = None
     if all(entries[i].value is not None for i in (0, 1)):
@@ -74,7 +79,7 @@ def final_configuration_guess(
     )
     if ee is None or not free.any():
         return q_guess
-    entries = parse_entries(ee.position, ["x", "y", "z"], None, "task.final.end_effector.position")
+    entries = _position_entries(ee)
     lower = np.array([e.lower for e in entries])
     upper = np.array([e.upper for e in entries])
     box = np.isfinite(lower) | np.isfinite(upper)
