@@ -319,6 +319,25 @@ class MeshRefinementSpec(StrictModel):
     max_rounds: int = Field(10, ge=1, description="refinement rounds, each re-solving warm-started [-]")
     max_intervals: int = Field(6000, ge=2, description="stop refining beyond this many intervals [-]")
     samples_per_interval: int = Field(20, ge=2, description="residual samples per interval [-]")
+    degree: int | None = Field(
+        None,
+        ge=1,
+        le=9,
+        description=(
+            "collocation degree of the refinement's re-solves (radau, legendre; default: the "
+            "transcription's, at least 7): a higher degree reaches the residual tolerance on far fewer "
+            "intervals [-]"
+        ),
+    )
+    cost_tolerance: Number | None = Field(
+        1e-5,
+        gt=0,
+        description=(
+            "also halve the intervals where a bounded control is off its bounds (interior arcs, switches), "
+            "until the cost's estimated discretization error is below this x |cost| (null: the residual "
+            "alone decides) [-]"
+        ),
+    )
     align_switches: bool = Field(
         False,
         description=(

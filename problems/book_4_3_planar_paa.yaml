@@ -27,7 +27,9 @@ transcription:
   method: radau
   degree: 5
   intervals: 60
-  mesh_refinement: {tolerance: 5.0e-7, max_intervals: 1500}
+  # the refinement at the file's own degree, residual only: the README's closed-loop figures were
+  # measured on its mesh (7.12 N m of TVLQR peak, 7.28 on the default's mesh: the saturated TVLQR's peak follows the control's steps)
+  mesh_refinement: {tolerance: 5.0e-7, max_intervals: 1500, degree: 5, cost_tolerance: null}
 initial_guess: {type: passive_path}
 continuation: {effort_weights: [0.01]}
 verify:

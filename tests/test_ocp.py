@@ -156,16 +156,17 @@ def test_mesh_refinement_reaches_its_tolerance():
     assert 0.99 * sol.T < refined.T <= sol.T * (1 + 1e-9)
 
 
-def _double_integrator() -> OCP:
-    """p'' = u, |u| <= 1, from rest at 0 to rest at 1 in minimum time: T* = 2 s exactly, one
-    switch from +1 to -1 at t = 1 s (the independent reference: Pontryagin by hand)."""
+def _double_integrator(u_upper: float = 1.0) -> OCP:
+    """p'' = u, -1 <= u <= u_upper, from rest at 0 to rest at 1 in minimum time: for u_upper = 1,
+    T* = 2 s exactly, one switch from +1 to -1 at t = 1 s (the independent reference: Pontryagin
+    by hand); for u_upper = 2, +2 for t1 then -1 for 2 t1, 3 t1^2 = 1: T* = sqrt(3) s."""
     x, u, xd = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("xd", 2)
     return OCP(
         dynamics=ca.Function("f", [x, u], [ca.vertcat(x[1], u)]),
         x_lower=-np.inf,
         x_upper=np.inf,
         u_lower=-1.0,
-        u_upper=1.0,
+        u_upper=u_upper,
         x0_lower=[0.0, 0.0],
         x0_upper=[0.0, 0.0],
         xT_lower=[1.0, 0.0],
@@ -204,6 +205,32 @@ def test_switch_aligned_refinement_finds_the_exact_bang_bang_time():
     switch = breaks[int(np.argmax(U < 0))]
     assert abs(switch - 1.0) < 1e-9
     np.testing.assert_allclose(np.abs(U), 1.0, atol=1e-8)
+
+
+def test_the_cost_refinement_halves_the_switch_interval_until_the_time_converges():
+    """The residual cannot see an unaligned switch (the collocation of p'' = u is exact), but the
+    interval that holds it has its control off the bounds: with ``cost_tolerance`` it is halved
+    round after round. On p'' = u, -1 <= u <= 2 (T* = sqrt(3) s, the switch at T*/3, never on a
+    halved uniform mesh), from 11 Radau-3 intervals: the error of T shrinks by about 4 per
+    halving (order h^2), each round adds 1 interval (only the switch's is split), T ends within
+    1e-5 of T*, never below it, and the halving stops at the first round that lowered the cost by
+    at most 3 x 1e-6 x T. Without ``cost_tolerance`` (the damaged case) nothing is split."""
+    ocp = _double_integrator(u_upper=2.0)
+    guess = linear(np.zeros(2), np.array([1.0, 0.0]), 3.0, 1)
+    solver = OCPSolver(ocp, make_transcription("radau", 3, 3), SolverSettings(tolerance=1e-12))
+    coarse = solver.solve(guess, uniform_fractions(11))
+    T_star = np.sqrt(3.0)
+    assert coarse.success and coarse.T - T_star > 1e-3
+    plain = solver.refine(coarse, 1e-9)
+    assert plain.disc.N == 11 and plain.T == coarse.T
+    refined = solver.refine(coarse, 1e-9, cost_tolerance=1e-6)
+    rounds = [s for s in refined.steps if "refinement" in s.label]
+    errors = np.array([coarse.T] + [s.T for s in rounds]) - T_star
+    assert refined.success and 0.0 <= refined.T - T_star < 1e-5, refined.T
+    assert [s.intervals for s in rounds] == [12 + k for k in range(len(rounds))]
+    assert np.all(errors[1:] < errors[:-1] / 2.5)
+    assert 0 < rounds[-2].cost - rounds[-1].cost <= 3e-6 * rounds[-1].cost
+    assert rounds[-3].cost - rounds[-2].cost > 3e-6 * rounds[-2].cost  # it stopped at the first
 
 
 _BLAS_PROBE = """

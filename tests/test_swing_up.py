@@ -134,11 +134,11 @@ SHIPPED = sorted(p.stem for p in (ROOT / "problems").glob("*.yaml") if p.stem no
 # it follows the refinement's settings and changed with the code (972 when the README row was
 # written, at d085ee1; 1211 now), so it is not a result of the problem.
 PUBLISHED = {
-    "spong_acrobot_min_time": {"final_time": (2.74199, 5e-6)},
+    "spong_acrobot_min_time": {"final_time": (2.74189, 5e-6)},
     "book_3_2_rewinding_acrobot": {"final_time": (0.9526, 5e-5)},
-    "book_3_1_pendubot_swing_up": {"final_time": (5.587, 5e-4)},
+    "book_3_1_pendubot_swing_up": {"final_time": (5.5856, 5e-5)},
     "seed003_rest_to_rest": {"cost": (9.72, 5e-3)},
-    "book_4_4_planar_pa3": {"final_time": (2.364, 5e-4)},
+    "book_4_4_planar_pa3": {"final_time": (2.363, 5e-4)},
     "seed002_reorientation": {"cost": (0.384, 5e-4)},
 }
 

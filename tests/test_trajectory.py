@@ -25,7 +25,9 @@ TINY = {
         "method": "radau",
         "degree": 5,
         "intervals": 60,
-        "mesh_refinement": {"tolerance": 5e-7},
+        # residual-only refinement at degree 5 (88 intervals): the knot-sample rebuild of the
+        # residual test below needs the fine mesh it gives
+        "mesh_refinement": {"tolerance": 5e-7, "degree": 5, "cost_tolerance": None},
     },
     "initial_guess": {"type": "linear"},
     "outputs": {"sample_period": 0.01},

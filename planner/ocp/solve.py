@@ -146,6 +146,18 @@ class OCPSolver:
         self.label = label
         self._cache: dict[tuple, tuple[Discretization, Solver, float]] = {}
 
+    def with_transcription(self, transcription: Transcription) -> OCPSolver:
+        """A solver of the same OCP and settings on another transcription (its own NLP cache)."""
+        return OCPSolver(
+            self.ocp,
+            transcription,
+            self.settings,
+            optimize_lengths=self.optimize_lengths,
+            length_bounds=self.length_bounds,
+            absolute_length_bounds=self.absolute_length_bounds,
+            label=self.label,
+        )
+
     def solver(
         self, fractions: np.ndarray, warm: bool = False, groups: np.ndarray | None = None
     ) -> tuple[Discretization, Solver, float]:
@@ -293,6 +305,7 @@ class OCPSolver:
         order: int | None = None,
         bound_tolerance: float | None = None,
         align_switches: bool = False,
+        cost_tolerance: float | None = None,
     ) -> OCPSolution:
         """Split the intervals whose residual exceeds ``tolerance`` (or whose state overshoots its
         path bounds between nodes by more than ``bound_tolerance``) and re-solve warm-started,
@@ -304,7 +317,16 @@ class OCPSolver:
         so that each switch of a bang-bang control falls on an interval boundary instead of
         inside an interval (where no polynomial resolves it, and splitting only brackets it);
         the splitting rounds then keep the phases. Without switches, or if that solve fails,
-        the uniform splitting alone."""
+        the uniform splitting alone.
+
+        ``cost_tolerance`` (relative): the controls are piecewise constant, so where a bounded
+        control is off its bounds (an interior or singular arc, or the interval that holds a
+        switch) the cost keeps a discretization error that the residual does not see (of order
+        h^2). Those intervals are also halved, round after round, until the last halving lowered
+        the cost by at most 3 x ``cost_tolerance`` x |cost| (the error left after it is about a
+        third of its decrease), the cost did not go down, or the mesh would grow beyond 4 x the
+        intervals it started from. A control without finite bounds counts as off them
+        everywhere."""
         order = order or getattr(self.transcription, "degree", 3)
         steps = list(solution.steps)
         groups = switch_phases(solution, self.ocp.u_lower, self.ocp.u_upper) if align_switches else None
@@ -333,14 +355,27 @@ class OCPSolver:
             return ratio
 
         errors = scaled_errors(solution)
+        halving = cost_tolerance is not None
+        halving_limit = min(max_intervals, 4 * solution.disc.N)
         for _round in range(max_rounds):
-            if errors.max(initial=0.0) <= 1.0:
+            interior = off_bounds(solution, self.ocp.u_lower, self.ocp.u_upper) if halving else None
+            if errors.max(initial=0.0) <= 1.0 and (interior is None or not interior.any()):
                 break
             h = np.diff(solution.breaks)
             pieces = np.ones(len(h), dtype=int)
             over = errors > 1.0
             pieces[over] = np.clip(np.ceil(errors[over] ** (1.0 / order) * 1.2), 2, 8).astype(int)
+            if interior is not None:
+                halved = pieces.copy()
+                halved[interior] = np.maximum(halved[interior], 2)
+                if halved.sum() <= halving_limit:
+                    pieces = halved
+                else:  # the halving ends at 4 x the mesh it started from
+                    halving = False
+                    if not over.any():
+                        break
             if pieces.sum() > max_intervals:
+                halving = False  # the residual first; the cost's refinement ends at the limit
                 budget = max_intervals - len(h)
                 if budget <= 0:
                     break
@@ -352,6 +387,8 @@ class OCPSolver:
                     extra = min(int(np.clip(np.ceil(errors[k] ** (1.0 / order) * 1.2), 2, 8)) - 1, budget)
                     pieces[k] += extra
                     budget -= extra
+                if pieces.sum() == len(h):
+                    break
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
             split = None if groups is None else np.repeat(groups, pieces)
             guess = solution.as_guess("refinement")
@@ -365,6 +402,9 @@ class OCPSolver:
                 steps += refined.steps
                 solution = OCPSolution(refined.disc, refined.values, refined.result, steps)
                 break
+            if halving:
+                decrease = solution.cost - refined.cost
+                halving = decrease > 3.0 * cost_tolerance * max(abs(refined.cost), 1e-12)
             solution, groups = refined, split
             errors = scaled_errors(solution)
             steps += refined.steps
@@ -373,23 +413,40 @@ class OCPSolver:
         return solution
 
 
+def _saturation(solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float) -> np.ndarray:
+    """Per control with finite bounds (rows) and interval: +1 at its upper bound, -1 at its
+    lower bound (within ``tolerance`` x its range), 0 between them."""
+    U = np.asarray(solution.values["U"], dtype=float)  # nu x N
+    lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
+    finite = (np.isfinite(lo) & np.isfinite(hi) & (hi > lo))[:, 0]
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    pattern = np.where(U >= hi - tolerance * span, 1, np.where(U <= lo + tolerance * span, -1, 0))
+    return pattern[finite]
+
+
 def switch_phases(
     solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float = 1e-3
 ) -> np.ndarray | None:
     """Per interval, the number of its phase: the runs of intervals in which every control with
     finite bounds stays at its upper bound, at its lower bound, or between them (within
     ``tolerance`` x its range); None when the whole mesh is one phase."""
-    U = np.asarray(solution.values["U"], dtype=float)  # nu x N
-    lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
-    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
-    span = np.where(finite, hi - lo, 1.0)
-    pattern = np.where(U >= hi - tolerance * span, 1, np.where(U <= lo + tolerance * span, -1, 0))
-    pattern = np.where(finite, pattern, 0)
+    pattern = _saturation(solution, lower, upper, tolerance)
     if pattern.shape[1] < 2:
         return None
     change = np.any(pattern[:, 1:] != pattern[:, :-1], axis=0)
     groups = np.concatenate([[0], np.cumsum(change)]).astype(np.int64)
     return None if groups[-1] == 0 else groups
+
+
+def off_bounds(
+    solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float = 1e-3
+) -> np.ndarray:
+    """Per interval, whether a control with finite bounds is off them (by more than ``tolerance``
+    x its range): an interior or singular arc, or an interval that holds a switch. A control
+    without finite bounds is never on them: every interval, when there is one."""
+    unbounded = ~(np.isfinite(lower) & np.isfinite(upper) & (np.asarray(upper) > np.asarray(lower)))
+    inside = np.any(_saturation(solution, lower, upper, tolerance) == 0, axis=0)
+    return inside | bool(np.any(unbounded))
 
 
 def uniform_fractions(n: int) -> np.ndarray:

@@ -122,6 +122,7 @@ class PlanResult:
             "rk4_steps": tr.rk4_steps if tr.method == "multiple_shooting" else None,
             "intervals_initial": tr.intervals,
             "intervals": sol.disc.N if sol else None,
+            "degree_final": getattr(sol.disc.method, "degree", None) if sol else None,
             "interval_lengths": tr.interval_lengths,
         }
 

@@ -87,12 +87,26 @@ def refine_mesh(
 ) -> OCPSolution:
     """Mesh refinement as the problem's transcription section asks (``tr.mesh_refinement`` set),
     with the local error order of the transcription (collocation: its degree; Hermite-Simpson: 3;
-    RK4 shooting: 4). ``tolerance`` [N m]: the refinement's own, when it gives none."""
+    RK4 shooting: 4). ``tolerance`` [N m]: the refinement's own, when it gives none.
+
+    Collocation refines at ``mesh_refinement.degree`` (default: the transcription's, at least 7):
+    the solution is first re-solved on its own mesh at that degree; if that re-solve fails, the
+    rounds refine at the transcription's own degree (the fallback)."""
     mr = tr.mesh_refinement
     order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
     tolerance = mr.tolerance if mr.tolerance is not None else tolerance
     if tolerance is None:
         raise ValueError("refine_mesh: the mesh refinement has no tolerance and none was given")
+    degree = mr.degree if mr.degree is not None else max(tr.degree, 7)
+    if tr.method in ("radau", "legendre") and degree != tr.degree:
+        raised = solver.with_transcription(make_transcription(tr.method, degree, tr.rk4_steps))
+        lifted = raised.solve(solution.as_guess("refinement degree"), np.diff(solution.breaks) / solution.T, warm=True)
+        lifted.steps[-1].label = f"{solver.label} degree {degree} on {lifted.disc.N} intervals".strip()
+        lifted.steps = [*solution.steps, *lifted.steps]
+        if lifted.success:
+            solver, solution, order = raised, lifted, degree
+        else:
+            solution.steps = lifted.steps
     return solver.refine(
         solution,
         tolerance,
@@ -102,6 +116,7 @@ def refine_mesh(
         order=order,
         bound_tolerance=bound_tolerance,
         align_switches=mr.align_switches,
+        cost_tolerance=mr.cost_tolerance,
     )
 
 
@@ -143,7 +158,9 @@ def refine_verify(
         log(f"mesh refinement to {tolerance:g} N m ...")
         bounds = problem.outputs.verification.bounds  # the state may not overshoot its bounds between nodes
         solution = refine_mesh(solver, solution, tr, tolerance, bounds)
-        log(f"  {solution.disc.N} intervals, T = {solution.T:.6g} s")
+        degree = getattr(solution.disc.method, "degree", None)
+        of = f" of degree {degree}" if degree is not None else ""
+        log(f"  {solution.disc.N} intervals{of}, T = {solution.T:.6g} s")
     trajectory = trajectory_of(task, solution)
     return Planned(solution, trajectory, verify_plan(problem, task, trajectory, solution.T))
 
