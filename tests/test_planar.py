@@ -218,6 +218,11 @@ def book_4_3_plan():
     return plan(Problem.from_yaml(PROBLEMS / "book_4_3_planar_paa.yaml"))
 
 
+@pytest.fixture(scope="module")
+def book_4_2_plan():
+    return plan(Problem.from_yaml(PROBLEMS / "book_4_2_planar_acrobot.yaml"))
+
+
 def _optimal_vs_staged(name, robot, stages, target, lam, Q, R, result=None):
     """Plan the problem (unless planned), run the staged method, then track the plan with TVLQR
     saturated at the staged method's own peak torques (so the *applied* peak is at most the staged
@@ -241,7 +246,7 @@ def _commanded(robot, sim, saturation):
 
 
 @pytest.mark.slow
-def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
+def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot, book_4_2_plan):
     """4.2: minimum time under 90 % of the staged method's peak torque (2.595 N m): T* = 2.013 s
     (5e-4), ending at q1 = -1.99917 rad. Tracked with TVLQR saturated at the staged peak (2.8828
     N m): within 1 mm at 2.00 s (5e-3) vs 11.11 s, ratio 0.180 (5e-4); the applied peak 2.70-2.71
@@ -261,6 +266,7 @@ def test_book_4_2_optimal_rest_to_rest_beats_the_staged_method(acrobot):
         1.8,
         [1000, 1000, 100, 100],
         0.01,
+        book_4_2_plan,
     )
     assert result.trajectory.duration == pytest.approx(2.013, abs=5e-4)
     assert result.trajectory.state(result.trajectory.tf)[0][0] == pytest.approx(BOOK_42_Q1, abs=1e-4)
@@ -321,6 +327,11 @@ def test_book_4_3_optimal_rest_to_rest_beats_the_staged_method(paa, paa_targets,
     assert staged.final_error < 1e-3
 
 
+def _iterations(result) -> int:
+    """NLP iterations of a plan: its screened starts and its fine solves."""
+    return sum(r["iterations"] for r in result.screening.rows) + sum(c.iterations for c in result.candidates)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_book_4_3_minimum_time_does_not_hang_on_rounding(book_4_3_plan, seed):
@@ -331,15 +342,23 @@ def test_book_4_3_minimum_time_does_not_hang_on_rounding(book_4_3_plan, seed):
     problem = Problem.from_yaml(PROBLEMS / "book_4_3_planar_paa.yaml")
     problem.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
     perturbed = plan(problem)
-
-    def iterations(result) -> int:
-        return sum(r["iterations"] for r in result.screening.rows) + sum(
-            c.iterations for c in result.candidates
-        )
-
     assert perturbed.solved, perturbed.reason
     assert perturbed.trajectory.duration == pytest.approx(book_4_3_plan.trajectory.duration, rel=1e-3)
-    assert iterations(perturbed) <= 2 * iterations(book_4_3_plan)
+    assert _iterations(perturbed) <= 2 * _iterations(book_4_3_plan)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_book_4_2_minimum_time_does_not_hang_on_rounding(book_4_2_plan, seed):
+    """Issue 11's fragility test on 4.2: its passive-path guesses perturbed at rounding level
+    (1 + 1e-10 r, r ~ N(0, 1), seeded) reach the same T* within 0.1 %, solved, with at most twice
+    the NLP iterations of the unperturbed plan."""
+    problem = Problem.from_yaml(PROBLEMS / "book_4_2_planar_acrobot.yaml")
+    problem.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=seed)
+    perturbed = plan(problem)
+    assert perturbed.solved, perturbed.reason
+    assert perturbed.trajectory.duration == pytest.approx(book_4_2_plan.trajectory.duration, rel=1e-3)
+    assert _iterations(perturbed) <= 2 * _iterations(book_4_2_plan)
 
 
 def test_end_point_of_the_book_4_2_target(acrobot):

@@ -165,6 +165,10 @@ def test_every_shipped_problem_solves_and_verifies(name, tmp_path, capsys):
     assert summary["max_bound_violation"] < 1e-6
     for key, (value, tolerance) in PUBLISHED.get(name, {}).items():
         assert summary[key] == pytest.approx(value, abs=tolerance), (key, summary[key])
+    if name == "spong_acrobot_min_time":  # README: fewer than 200 intervals of degree 7, below 1e-7 N m
+        tr = summary["transcription"]
+        assert tr["degree_final"] == 7 and tr["intervals"] < 200, tr
+        assert summary["max_passive_residual"] < 1e-7
     for f in ("trajectory.csv", "trajectory.mcap", "angles.png", "torques.png", "strobe.png"):
         assert (out / f).is_file()
     problem_file = str(ROOT / "problems" / f"{name}.yaml")

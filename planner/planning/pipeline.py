@@ -32,7 +32,7 @@ from .continuation import continuation_schedule
 from .parallel import default_workers
 from .result import PlanResult
 from .screening import screen
-from .steps import Planned, ocp_solver, refine_verify, solver_settings, transcription_of
+from .steps import Planned, ocp_solver, refine_verify, refinement_degree, solver_settings, transcription_of
 
 Log = Callable[[str], None]
 
@@ -142,6 +142,16 @@ def plan(
             refine_problem.transcription.mesh_refinement = None
     planned = refine_verify(refine_problem, task, candidates.solver, candidates.best, log=say)
     independent = _independent_check(planned, problem, robot, say)
+    former = _residual_refinement(refine_problem)
+    fails = not (planned.solved and independent.get("ok"))
+    if fails and former is not None and budget.allows("the fallback refinement"):
+        say("refining again at the transcription's degree, by the residual alone ...")
+        again = refine_verify(former, task, candidates.solver, candidates.best, log=say)
+        checked = _independent_check(again, problem, robot, say)
+        first = len(candidates.best.steps)  # both refinements on record
+        again.solution.steps = [*planned.solution.steps, *again.solution.steps[first:]]
+        if again.solved and checked.get("ok"):
+            planned, independent = again, checked
     status, reason = outcome(planned, independent)
     if budget.spent or budget.skipped:
         reason = f"{reason}; time budget of {budget.seconds:g} s spent" + (
@@ -166,6 +176,24 @@ def plan(
         winner=candidates.winner,
         total_time_s=time.perf_counter() - started,
     )
+
+
+def _residual_refinement(problem: Problem) -> Problem | None:
+    """The problem with the former mesh refinement (the transcription's own degree, split by the
+    residual alone): the fallback when the default's plan fails its verification or the
+    independent check (whose splines of the 1 ms samples see the torque's steps: the default's
+    longer degree-7 intervals can put them past its tolerance where the plan itself holds). None
+    when the problem's refinement is that one already, or off."""
+    tr = problem.transcription
+    mr = tr.mesh_refinement
+    if mr is None:
+        return None
+    if refinement_degree(tr) in (None, tr.degree) and mr.cost_tolerance is None:
+        return None
+    former = problem.model_copy(deep=True)
+    former.transcription.mesh_refinement.degree = tr.degree
+    former.transcription.mesh_refinement.cost_tolerance = None
+    return former
 
 
 def _independent_check(planned: Planned, problem: Problem, robot: Robot, say: Log) -> dict:

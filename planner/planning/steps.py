@@ -6,6 +6,7 @@ the trajectory of a solution, and the independent verification.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -78,6 +79,14 @@ def residual_tolerance(task: TaskOCP, given: float | None) -> float:
     return 1e-6 * max(1.0, float(finite.max(initial=0.0)) / 10.0)
 
 
+def refinement_degree(tr: TranscriptionSpec) -> int | None:
+    """The collocation degree the mesh refinement re-solves at: ``mesh_refinement.degree``, by
+    default the transcription's, at least 7; None for the other transcriptions."""
+    if tr.method not in ("radau", "legendre") or tr.mesh_refinement is None:
+        return None
+    return tr.mesh_refinement.degree if tr.mesh_refinement.degree is not None else max(tr.degree, 7)
+
+
 def refine_mesh(
     solver: OCPSolver,
     solution: OCPSolution,
@@ -97,16 +106,17 @@ def refine_mesh(
     tolerance = mr.tolerance if mr.tolerance is not None else tolerance
     if tolerance is None:
         raise ValueError("refine_mesh: the mesh refinement has no tolerance and none was given")
-    degree = mr.degree if mr.degree is not None else max(tr.degree, 7)
-    if tr.method in ("radau", "legendre") and degree != tr.degree:
+    degree = refinement_degree(tr)
+    if degree is not None and degree != tr.degree:
         raised = solver.with_transcription(make_transcription(tr.method, degree, tr.rk4_steps))
-        lifted = raised.solve(solution.as_guess("refinement degree"), np.diff(solution.breaks) / solution.T, warm=True)
+        fractions = np.diff(solution.breaks) / solution.T
+        lifted = raised.solve(solution.as_guess("refinement degree"), fractions, warm=True)
         lifted.steps[-1].label = f"{solver.label} degree {degree} on {lifted.disc.N} intervals".strip()
         lifted.steps = [*solution.steps, *lifted.steps]
         if lifted.success:
             solver, solution, order = raised, lifted, degree
-        else:
-            solution.steps = lifted.steps
+        else:  # the fallback: the rounds at the transcription's degree, the failed re-solve on record
+            solution = dataclasses.replace(solution, steps=lifted.steps)
     return solver.refine(
         solution,
         tolerance,

@@ -1,0 +1,57 @@
+"""The default mesh refinement on robots nobody tuned (issue 11, item 5): from the same converged
+fine solution of a zoo robot's minimal problem file, the default refinement (re-solve at degree 7,
+split by the residual, halve where a bounded control is off its bounds until the cost settles)
+against the residual-only refinement at the transcription's own degree (the former default, an
+independent way to the same optimum).
+
+The claim: the default reaches a passive residual of 1e-7 N m on at most 400 intervals and on no
+more than the former (measured: 120 against 188 on pendubot_heavy_base, 231 against 471 on
+acrobot_damped), and its T is not above the former's (the halving refines the piecewise-constant
+control where the residual cannot see it: 3.618662 against 3.618721 s on acrobot_damped); both
+pass the pipeline's verification at 1e-7 N m. The former refinement is the damaged case of the
+interval count: on acrobot_damped it needs more than 400."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from planner import Problem, plan
+from planner.planning.steps import make_trajectory, ocp_solver, refine_mesh, verify_plan
+from planner.problem import MeshRefinementSpec
+
+ZOO = Path(__file__).parent / "zoo"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["pendubot_heavy_base", "acrobot_damped"])
+def test_the_default_refinement_reaches_1e_7_on_a_few_hundred_intervals(name):
+    problem = Problem.from_yaml(ZOO / f"{name}.yaml")
+    coarse_problem = problem.model_copy(deep=True)
+    coarse_problem.transcription.mesh_refinement = None
+    result = plan(coarse_problem)
+    fine = result.solution
+    assert fine.success, result.reason
+    solver = ocp_solver(problem, result.task)
+    tolerance = 1e-7
+    tr_new = problem.transcription.model_copy(deep=True)
+    tr_new.mesh_refinement = MeshRefinementSpec(tolerance=tolerance)
+    tr_old = problem.transcription.model_copy(deep=True)
+    tr_old.mesh_refinement = MeshRefinementSpec(
+        tolerance=tolerance, degree=problem.transcription.degree, cost_tolerance=None
+    )
+    new = refine_mesh(solver, fine, tr_new)
+    old = refine_mesh(solver, fine, tr_old)
+    assert new.success and old.success
+    for refined in (new, old):
+        trajectory_problem = problem.model_copy(deep=True)
+        trajectory_problem.outputs.verification.passive_residual = tolerance
+        trajectory = make_trajectory(result.task, refined)
+        verification = verify_plan(trajectory_problem, result.task, trajectory, refined.T)
+        assert verification.ok and verification.max_passive_residual <= tolerance, verification
+    assert new.disc.method.degree == 7 and old.disc.method.degree == problem.transcription.degree
+    assert new.disc.N <= 400 and new.disc.N <= old.disc.N, (new.disc.N, old.disc.N)
+    assert new.T <= old.T + 1e-9, (new.T, old.T)
+    if name == "acrobot_damped":
+        assert old.disc.N > 400, old.disc.N
