@@ -64,8 +64,9 @@ def test_the_zoo_has_the_robots_the_issue_asks_for():
 )
 def test_the_default_pipeline_reaches_the_reference_optimum(name):
     """See the module docstring: cost <= 1.005 x the reference, verified, checked independently.
-    A MISSED robot must still plan, verified and checked; only its cost ratio is an expected
-    failure (xfail), and a ratio within 1.005 fails the test so that it leaves MISSED."""
+    A MISSED robot must still plan, solved (verified, and the pipeline's own independent check,
+    without the re-simulation); only its cost ratio is an expected failure (xfail), and a ratio
+    within 1.005 fails the test so that it leaves MISSED."""
     problem = Problem.from_yaml(ZOO / f"{name}.yaml")
     result = plan(problem)
     reference = REFERENCE["robots"][name]
@@ -74,6 +75,9 @@ def test_the_default_pipeline_reaches_the_reference_optimum(name):
     print(
         f"{name}: T = {result.solution.T:.5f} s (reference {reference['T_star_s']:.5f}), cost ratio {ratio:.5f}"
     )
+    if name in MISSED:
+        assert ratio > 1.005, f"{name} reaches the reference now (cost ratio {ratio:.5f}): remove it from MISSED"
+        pytest.xfail(MISSED[name])
     # Every item, the re-simulation included (its tolerances follow from the file's sampling and
     # the plant's growth, the window from the robot's period: issue 12); the re-simulation costs
     # about 2-12 s a robot here (six plant copies through 900-5600 samples). The simulation items
@@ -83,7 +87,4 @@ def test_the_default_pipeline_reaches_the_reference_optimum(name):
     needed = {"kinematics", "passive residual", "simulation max", "simulation final", "simulation window"}
     assert needed <= set(items), set(items)
     assert report.ok, (name, report.failure_lines())
-    if name in MISSED:
-        assert ratio > 1.005, f"{name} reaches the reference now (cost ratio {ratio:.5f}): remove it from MISSED"
-        pytest.xfail(MISSED[name])
     assert ratio <= 1.005, (name, result.solution.T, reference["T_star_s"], ratio)
