@@ -413,15 +413,18 @@ class OCPSolver:
         return solution
 
 
-def _saturation(solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float) -> np.ndarray:
-    """Per control with finite bounds (rows) and interval: +1 at its upper bound, -1 at its
-    lower bound (within ``tolerance`` x its range), 0 between them."""
+def _saturation(
+    solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(pattern, bounded): per control (rows) and interval, +1 at its upper bound, -1 at its lower
+    bound (within ``tolerance`` x its range), 0 between them; and per control, whether it has
+    finite bounds (the pattern of the others is 0)."""
     U = np.asarray(solution.values["U"], dtype=float)  # nu x N
     lo, hi = np.asarray(lower, dtype=float)[:, None], np.asarray(upper, dtype=float)[:, None]
-    finite = (np.isfinite(lo) & np.isfinite(hi) & (hi > lo))[:, 0]
-    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    bounded = (np.isfinite(lo) & np.isfinite(hi) & (hi > lo))[:, 0]
+    span = np.where(bounded[:, None], hi - lo, 1.0)
     pattern = np.where(U >= hi - tolerance * span, 1, np.where(U <= lo + tolerance * span, -1, 0))
-    return pattern[finite]
+    return np.where(bounded[:, None], pattern, 0), bounded
 
 
 def switch_phases(
@@ -430,7 +433,7 @@ def switch_phases(
     """Per interval, the number of its phase: the runs of intervals in which every control with
     finite bounds stays at its upper bound, at its lower bound, or between them (within
     ``tolerance`` x its range); None when the whole mesh is one phase."""
-    pattern = _saturation(solution, lower, upper, tolerance)
+    pattern = _saturation(solution, lower, upper, tolerance)[0]
     if pattern.shape[1] < 2:
         return None
     change = np.any(pattern[:, 1:] != pattern[:, :-1], axis=0)
@@ -444,9 +447,8 @@ def off_bounds(
     """Per interval, whether a control with finite bounds is off them (by more than ``tolerance``
     x its range): an interior or singular arc, or an interval that holds a switch. A control
     without finite bounds is never on them: every interval, when there is one."""
-    unbounded = ~(np.isfinite(lower) & np.isfinite(upper) & (np.asarray(upper) > np.asarray(lower)))
-    inside = np.any(_saturation(solution, lower, upper, tolerance) == 0, axis=0)
-    return inside | bool(np.any(unbounded))
+    pattern, bounded = _saturation(solution, lower, upper, tolerance)
+    return np.any(pattern[bounded] == 0, axis=0) | bool(not bounded.all())
 
 
 def uniform_fractions(n: int) -> np.ndarray:
