@@ -512,6 +512,14 @@ class RandomPathSpec(StrictModel):
         ge=1,
         description="NLP iterations of each coarse solve of a start (a start that needs more is dropped) [-]",
     )
+    effort_steps: int = Field(
+        1,
+        ge=0,
+        description=(
+            "default continuation effort weights (0.1, 0.01) each start's coarse solve runs through, "
+            "the largest first, between the fixed-horizon minimum-effort solve and the objective [-]"
+        ),
+    )
     agree: int = Field(3, ge=1, description="starts that must reach the best cost before screening stops [-]")
     min_starts: int = Field(8, ge=1, description="starts screened before the agreement rule may stop [-]")
     keep: int = Field(

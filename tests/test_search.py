@@ -165,6 +165,32 @@ horizon: {T: 5.0}
 """
 
 
+def test_the_random_screening_runs_one_default_effort_step():
+    """Each start of the random-path screening is solved as the fixed-horizon minimum-effort solve,
+    one effort step (0.1) and the objective (``random.effort_steps: 1``). The default
+    continuation's second step (0.01) mostly ran into the iteration limit: without it Spong's plan
+    takes 9 % fewer iterations (means of 9 runs: 1684 against 1855). With no effort step at all
+    the starts were cheaper but fragile: perturbed at rounding level, 3 of 8 seeds of Spong's
+    plan needed 12-14 starts to agree instead of 8. A file's own
+    ``continuation.effort_weights`` stay whatever the count."""
+    problem, task = _task()
+    fixed = {"time": 0.0, "effort": 1.0, "energy": 0.0}
+
+    def weights(p, n=None):
+        return [step.weights for step in continuation_schedule(p, effort_steps=n).steps]
+
+    assert weights(problem) == [fixed, {"effort": 0.1}, {"effort": 0.01}, {}]
+    assert weights(problem, 1) == [fixed, {"effort": 0.1}, {}]
+    assert weights(problem, 0) == [fixed, {}]
+    own = Problem.from_text(MINIMAL + "continuation: {effort_weights: [0.05]}\n")
+    assert weights(own, 0) == [fixed, {"effort": 0.05}, {}]
+    from planner.guesses import PROVIDERS
+
+    assert PROVIDERS["random"].provide(GuessRequest(problem, task)).screening["effort_steps"] == 1
+    two = Problem.from_text(MINIMAL + "initial_guess: {random: {effort_steps: 2}}\n")
+    assert PROVIDERS["random"].provide(GuessRequest(two, task)).screening["effort_steps"] == 2
+
+
 def test_the_guesses_of_a_free_final_configuration_put_the_end_effector_on_its_target():
     """A rest-to-rest task to an end-effector point leaves the final angles free. The guesses
     (random paths, the straight line) end at a configuration whose tip is on the target (1e-9 m,
@@ -304,6 +330,12 @@ def test_a_spent_time_budget_stops_the_plan_with_its_reason():
     summary = result.summary()
     assert summary["time_budget"]["seconds"] == 2.0
     assert summary["time_budget"]["spent"] is True
+    # the screening ran each start through one default effort step (random.effort_steps: 1)
+    assert [step["weights"] for step in summary["screening"]["schedule"]] == [
+        {"time": 0.0, "effort": 1.0, "energy": 0.0},
+        {"effort": 0.1},
+        {},
+    ]
     assert "time budget of 2 s spent" in result.reason
     assert summary["screening"]["counts"]["screened"] < problem.initial_guess.random.starts
 

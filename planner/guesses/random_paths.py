@@ -169,6 +169,7 @@ def provide(request: GuessRequest) -> Provided:
             "agree": spec.agree,
             "min_starts": spec.min_starts,
             "max_iterations": spec.max_iterations,
+            "effort_steps": spec.effort_steps,
             "keep": spec.keep,
             "keep_within": spec.keep_within,
             "workers": spec.workers,

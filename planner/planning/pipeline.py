@@ -104,11 +104,12 @@ def plan(
             overrides = dict(provided.screening)
             workers = overrides.pop("workers", 1)
             workers = default_workers() if workers == "auto" else int(workers)
+            effort_steps = overrides.pop("effort_steps", None)
             screened, records["screening"] = screen(
                 problem,
                 task,
                 provided.guesses,
-                schedule,
+                continuation_schedule(problem, effort_steps=effort_steps),
                 say,
                 overrides,
                 executor=executor,

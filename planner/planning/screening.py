@@ -42,6 +42,8 @@ class Screening:
     """The best basin was reached by ``agree`` starts before every guess was screened."""
     workers: int = 1
     """Processes the starts ran in."""
+    schedule: list[dict] = field(default_factory=list)
+    """The solves of each start: weights, torque scale and whether the horizon was fixed."""
     wall_time_s: float = 0.0
 
     @property
@@ -64,6 +66,7 @@ class Screening:
             "kept": self.kept,
             "stopped_early": self.stopped_early,
             "workers": self.workers,
+            "schedule": self.schedule,
             "wall_time_s": self.wall_time_s,
         }
 
@@ -172,6 +175,10 @@ def screen(
     tr = coarse.transcription
     started = time.perf_counter()
     record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}")
+    record.schedule = [
+        {"weights": dict(step.weights), "torque_scale": step.torque_scale, "fix_time": step.fix_time}
+        for step in schedule.steps
+    ]
     with contextlib.ExitStack() as stack:
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
