@@ -19,7 +19,7 @@ transcription:
   method: radau
   degree: 3
   intervals: 100
-  mesh_refinement: {tolerance: 5.0e-7}
+  mesh_refinement: {tolerance: 1.0e-7}
 verify:
   controllers: [tvlqr, pd, feedforward]
   plan_torque_fraction: 0.7
