@@ -233,6 +233,45 @@ def test_the_cost_refinement_halves_the_switch_interval_until_the_time_converges
     assert rounds[-3].cost - rounds[-2].cost > 3e-6 * rounds[-2].cost  # it stopped at the first
 
 
+def test_refine_mesh_falls_back_to_the_transcriptions_degree_when_the_raised_re_solve_fails(monkeypatch):
+    """``refine_mesh`` first re-solves the converged mesh at degree 7. When that re-solve fails
+    (here it is given one IPOPT iteration: a real solver that really stops short), the rounds run
+    at the transcription's own degree 3 and the failed attempt stays among the steps. Both ways the
+    cost halving ends within 1e-5 s of T* = sqrt(3) s on p'' = u, -1 <= u <= 2. The damaged case is
+    the undisturbed re-solve: it converges, and the plan ends at degree 7."""
+    import dataclasses
+
+    from planner.planning.steps import refine_mesh
+    from planner.problem import TranscriptionSpec
+
+    ocp = _double_integrator(u_upper=2.0)
+    guess = linear(np.zeros(2), np.array([1.0, 0.0]), 3.0, 1)
+    solver = OCPSolver(ocp, make_transcription("radau", 3, 3), SolverSettings(tolerance=1e-12))
+    coarse = solver.solve(guess, uniform_fractions(11))
+    assert coarse.success
+    tr = TranscriptionSpec(
+        method="radau", degree=3, intervals=11, mesh_refinement={"tolerance": 1e-9, "cost_tolerance": 1e-6}
+    )
+    raised = OCPSolver.with_transcription
+
+    def starved(self, transcription):
+        other = raised(self, transcription)
+        other.settings = dataclasses.replace(other.settings, max_iterations=1)
+        return other
+
+    monkeypatch.setattr(OCPSolver, "with_transcription", starved)
+    fallback = refine_mesh(solver, coarse, tr)
+    attempts = [s for s in fallback.steps if "degree 7" in s.label]
+    assert len(attempts) == 1 and not attempts[0].success and attempts[0].iterations == 1
+    assert fallback.disc.method.degree == 3
+    assert fallback.success and 0.0 <= fallback.T - np.sqrt(3.0) < 1e-5, fallback.T
+    monkeypatch.undo()
+    normal = refine_mesh(solver, coarse, tr)
+    assert [s.success for s in normal.steps if "degree 7" in s.label] == [True]
+    assert normal.disc.method.degree == 7
+    assert normal.success and 0.0 <= normal.T - np.sqrt(3.0) < 1e-5, normal.T
+
+
 _BLAS_PROBE = """
 import ctypes, json, casadi as ca
 from planner.ocp.options import nlp_options
