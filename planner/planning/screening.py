@@ -12,6 +12,7 @@ at least ``min_starts``) have reached the best cost so far.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from collections import deque
@@ -175,10 +176,7 @@ def screen(
     tr = coarse.transcription
     started = time.perf_counter()
     record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}")
-    record.schedule = [
-        {"weights": dict(step.weights), "torque_scale": step.torque_scale, "fix_time": step.fix_time}
-        for step in schedule.steps
-    ]
+    record.schedule = [dataclasses.asdict(step) for step in schedule.steps]
     with contextlib.ExitStack() as stack:
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
