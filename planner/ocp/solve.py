@@ -148,10 +148,17 @@ class OCPSolver:
 
     def with_transcription(self, transcription: Transcription) -> OCPSolver:
         """A solver of the same OCP and settings on another transcription (its own NLP cache)."""
+        return self._copy(transcription, self.settings)
+
+    def with_settings(self, settings: SolverSettings) -> OCPSolver:
+        """A solver of the same OCP and transcription with other settings (its own NLP cache)."""
+        return self._copy(self.transcription, settings)
+
+    def _copy(self, transcription: Transcription, settings: SolverSettings) -> OCPSolver:
         return OCPSolver(
             self.ocp,
             transcription,
-            self.settings,
+            settings,
             optimize_lengths=self.optimize_lengths,
             length_bounds=self.length_bounds,
             absolute_length_bounds=self.absolute_length_bounds,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor
+from dataclasses import replace
 
 import numpy as np
 
@@ -37,6 +38,13 @@ from .steps import Planned, ocp_solver, refine_verify, refinement_degree, solver
 Log = Callable[[str], None]
 
 
+WARM_ITERATIONS = 500
+"""Iteration limit of the warm solve from a screened guess (a converged coarse solution). Those
+took 4-371 iterations on the shipped problems and the zoo; one of acrobot_large's kept basins
+wandered off to T = 29 s in the 3000 of the problem's limit (80 s) where its cold solve converged
+in 65. A warm start that needs more than this is not near its optimum: the cold solve decides."""
+
+
 class _Candidates:
     """The solves from each guess on one solver, and the best so far."""
 
@@ -46,15 +54,25 @@ class _Candidates:
         self.rows: list[Candidate] = []
         self.best: OCPSolution | None = None
         self.winner = ""
+        self._warm: OCPSolver | None = None
+
+    def _warm_solver(self) -> OCPSolver:
+        if self._warm is None:
+            limit = min(self.solver.settings.max_iterations, WARM_ITERATIONS)
+            self._warm = self.solver.with_settings(replace(self.solver.settings, max_iterations=limit))
+        return self._warm
 
     def solve(self, guess: Guess) -> None:
         tr = self.problem.transcription
         self.say(f"solving from the {guess.label} guess ({tr.method}, N = {tr.intervals}) ...")
         # a screened guess is a converged coarse solution: no continuation, and the solver starts
-        # near the optimum (as in mesh refinement); cold if that fails
+        # near the optimum (as in mesh refinement), within WARM_ITERATIONS; cold if that fails
         converged = bool(guess.info.get("converged"))
         schedule = Schedule.single() if converged else self.schedule
-        solution = self.solver.solve(guess, self.fractions, schedule, warm=converged)
+        if converged:
+            solution = self._warm_solver().solve(guess, self.fractions, schedule, warm=True)
+        else:
+            solution = self.solver.solve(guess, self.fractions, schedule)
         if converged and not solution.success:
             solution = self.solver.solve(guess, self.fractions, schedule)
         self.rows.append(Candidate.of(guess.label, solution))
@@ -115,6 +133,7 @@ def plan(
                 executor=executor,
                 workers=workers,
                 budget=budget,
+                hop=provided.hop,
             )
             guesses += screened
         else:
