@@ -487,7 +487,7 @@ class RandomPathSpec(StrictModel):
     global search of a minimum-time problem; scales from the robot, see planner.guesses.scales)."""
 
     starts: int = Field(
-        32, ge=1, le=2000, description="random paths generated (screening may stop earlier) [-]"
+        16, ge=1, le=2000, description="random paths generated (screening may stop earlier) [-]"
     )
     seed: int = Field(0, description="random seed, recorded in the summary [-]")
     horizons: tuple[Annotated[Number, Field(gt=0)], Annotated[Number, Field(gt=0)]] = Field(
@@ -522,6 +522,36 @@ class RandomPathSpec(StrictModel):
     )
     agree: int = Field(3, ge=1, description="starts that must reach the best cost before screening stops [-]")
     min_starts: int = Field(8, ge=1, description="starts screened before the agreement rule may stop [-]")
+    hops: int = Field(
+        160,
+        ge=0,
+        description=(
+            "basin hops after the starts, when they did not agree: perturbations of the best coarse "
+            "solution so far, each solved for the objective (0: none) [-]"
+        ),
+    )
+    hop_patience: int = Field(
+        50,
+        ge=1,
+        description="a chain of basin hops stops after this many hops in a row that found nothing better [-]",
+    )
+    hop_chains: int = Field(
+        1,
+        ge=1,
+        description=(
+            "chains of basin hops, each from the next best distinct basin of the starts, sharing the hops [-]"
+        ),
+    )
+    hop_amplitudes: tuple[Annotated[Number, Field(gt=0)], Annotated[Number, Field(gt=0)]] = Field(
+        (0.2, 1.0),
+        description="a hop's path waves have a standard deviation drawn log-uniformly in this range [rad]",
+    )
+    hop_revolutions: Number = Field(
+        0.3,
+        ge=0,
+        le=1,
+        description="share of the hops that also turn one joint free to turn, other than the base, once around [-]",
+    )
     keep: int = Field(
         4,
         ge=1,

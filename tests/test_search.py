@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from planner.errors import ProblemError
-from planner.guesses import GuessRequest, guess_types
-from planner.guesses.random_paths import random_guesses, random_path
+from planner.guesses import GuessRequest, guess_types, random_paths
+from planner.guesses.random_paths import hopper, random_guesses, random_path
 from planner.guesses.scales import robot_scales
 from planner.ocp.guess import Guess
 from planner.ocp.solve import uniform_fractions
@@ -432,3 +432,126 @@ def test_the_rewinding_search_runs_once_per_inputs_in_a_process():
     said.clear()
     third = rw.provide(GuessRequest(r, build_ocp(r, load_robot(r)), said.append))
     assert not any("reused" in line for line in said) and third.record["rewinding"] is not a
+
+
+def test_basin_hops_keep_the_boundary_states_and_turn_a_free_joint_once_around():
+    """A basin hop (``random_paths.hopper``) of a coarse solution: the same boundary angles
+    (1e-12), velocities the time derivative of its angles (1e-6), a horizon within
+    exp(+-1.25) of the centre's (5 standard deviations), the same hop for the same index, and for
+    a share ``hop_revolutions`` (0.3) of the hops exactly one revolution (2 pi, 1e-9 rad) added
+    to the elbow, never to the base. A joint limited to less than 4 pi is never turned."""
+    problem, task = _task()
+    spec = problem.initial_guess.random.model_copy(update={"hop_amplitudes": (1e-12, 1e-12)})
+    centre = random_guesses(GuessRequest(problem, task))[0][2]
+    hop = hopper(task, spec)
+    s = np.linspace(0.0, 1.0, 401)
+    turned = 0
+    for index in range(40):
+        moved = hop(centre, index)
+        assert moved.label == hop(centre, index).label
+        assert np.array_equal(moved.state(s * moved.T), hop(centre, index).state(s * moved.T))
+        assert math.exp(-1.25) <= moved.T / centre.T <= math.exp(1.25)
+        ends = moved.state(np.array([0.0, moved.T]))
+        assert np.allclose(ends[0, :2], task.x0_guess[:2], atol=1e-12)
+        assert np.allclose(ends[1, :2], task.xT_guess[:2], atol=1e-12)
+        t = np.linspace(0.1, 0.9, 9) * moved.T
+        h = 1e-6 * moved.T
+        dq = (moved.state(t + h)[:, :2] - moved.state(t - h)[:, :2]) / (2 * h)
+        assert np.allclose(dq, moved.state(t)[:, 2:], atol=1e-6 * max(1.0, np.abs(dq).max()))
+        change = moved.state(s * moved.T)[:, :2] - centre.state(s * centre.T)[:, :2]
+        assert np.abs(change[:, 0]).max() <= 1e-9, moved.label
+        if "around" in moved.label:
+            turned += 1
+            # the bump's top lies between the 401 samples: at most 2 pi, within 1e-3 of it
+            assert 2 * math.pi * (1 - 1e-3) <= np.abs(change[:, 1]).max() <= 2 * math.pi + 1e-9, moved.label
+        else:
+            assert np.abs(change[:, 1]).max() <= 1e-9, moved.label
+    assert 4 <= turned <= 20, turned  # 0.3 x 40 = 12 expected
+    limited = MINIMAL.replace("{effort_limit: 8.0}", "{effort_limit: 8.0, position_limits: [-3, 3]}")
+    problem, task = _task(limited)
+    assert not any("around" in hopper(task, spec)(centre, i).label for i in range(40))
+
+
+def test_basin_hopping_runs_after_starts_that_do_not_agree_and_lowers_the_cost():
+    """Screening with hops (``random.hops``, ``hop_patience``): when the starts do not agree, the
+    best coarse solution is perturbed and re-solved; a hop whose cost is more than 1e-4 below the
+    centre's becomes the centre (every improved hop is below the one before it), hopping stops
+    after ``hop_patience`` hops in a row without a gain (or at ``hops``), and the kept best is the
+    best of the starts and the hops. From one start of Spong's Acrobot (a slow basin) the hops
+    reach a lower cost. With ``hops: 0``, or when the starts agree, there are no hops."""
+    problem, task = _task()
+    provided = random_paths.provide(GuessRequest(problem, task))
+    starts = provided.guesses[:1]
+    schedule = continuation_schedule(problem, effort_steps=1)
+    overrides = {
+        "intervals": 30,
+        "max_iterations": 150,
+        "min_starts": 1,
+        "agree": 2,
+        "hops": 24,
+        "hop_patience": 8,
+    }
+    kept, record = screen(problem, task, starts, schedule, overrides=overrides, hop=provided.hop)
+    start_cost = record.rows[0]["cost"]
+    assert record.rows[0]["success"], record.rows
+    hops = record.hops
+    assert 8 <= len(hops) <= 24, len(hops)
+    centre = start_cost
+    for row in hops:
+        if row["improved"]:
+            assert row["success"] and row["cost"] < centre - 1e-4 * max(1.0, centre), row
+            centre = row["cost"]
+    gains = [i for i, row in enumerate(hops) if row["improved"]]
+    assert gains, [(r["status"], r["cost"]) for r in hops]  # the hops found a better basin
+    assert len(hops) == 24 or len(hops) - 1 - gains[-1] == 8  # stopped by patience, else at the cap
+    best = min([start_cost] + [r["cost"] for r in hops if r["success"]])
+    assert centre < start_cost and best == pytest.approx(centre, rel=1e-4)  # a hop within 1e-4 is no gain
+    assert kept[0].info["coarse_T"] == pytest.approx(
+        min((r for r in hops if r["success"]), key=lambda r: r["cost"])["T"]
+    )
+    summary = record.summary()["hop_counts"]
+    assert summary == {
+        "hops": len(hops),
+        "converged": sum(r["success"] for r in hops),
+        "improved": len(gains),
+    }
+    _, none = screen(problem, task, starts, schedule, overrides={**overrides, "hops": 0}, hop=provided.hop)
+    assert none.hops == [] and [r["cost"] for r in none.rows] == [r["cost"] for r in record.rows]
+    _, agreed = screen(problem, task, starts, schedule, overrides={**overrides, "agree": 1}, hop=provided.hop)
+    assert agreed.hops == []
+
+
+def test_a_warm_solve_from_a_screened_guess_that_runs_long_gives_way_to_the_cold_solve(monkeypatch):
+    """A screened guess (a converged coarse solution) is solved warm on the fine mesh within
+    ``pipeline.WARM_ITERATIONS`` (500) iterations, and cold when that fails: one of acrobot_large's
+    kept basins wandered 3000 iterations (80 s) to T = 29 s warm where its cold solve converged in
+    65. Here the limit is 1 iteration: every warm solve of Spong's screened guesses stops at it,
+    the cold solve follows, and the plan is solved. With the default limit the warm solves converge
+    (4-15 iterations on this problem) and no cold solve runs."""
+    from planner.ocp import solve as solve_module
+    from planner.planning import pipeline
+
+    calls = []
+    original = solve_module.OCPSolver.solve
+
+    def spy(self, guess, fractions, schedule=None, *, warm=False, groups=None):
+        solution = original(self, guess, fractions, schedule, warm=warm, groups=groups)
+        if "screening" not in self.label:  # the fine solves: the candidates', then the refinement's
+            calls.append((warm, solution.success, solution.iterations))
+        return solution
+
+    monkeypatch.setattr(solve_module.OCPSolver, "solve", spy)
+    problem = Problem.from_text(MINIMAL)
+    result = plan(problem)
+    assert result.solved, result.reason
+    kept = len(result.screening.kept)
+    assert all(warm and ok for warm, ok, _ in calls[:kept]), calls
+    calls.clear()
+    monkeypatch.setattr(pipeline, "WARM_ITERATIONS", 1)
+    result = plan(problem)
+    assert result.solved, result.reason
+    assert len(result.screening.kept) == kept
+    assert [(warm, iterations) for warm, _, iterations in calls[0 : 2 * kept : 2]] == [(True, 1)] * kept, (
+        calls
+    )
+    assert all(not warm and ok for warm, ok, _ in calls[1 : 2 * kept : 2]), calls

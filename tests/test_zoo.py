@@ -34,9 +34,7 @@ ROBOTS = sorted(p.stem for p in ZOO.glob("*.yaml"))
 # cost ours / reference): recorded as strict expected failures, so the day the search finds them
 # the test says so. Issue 11 stays open on them.
 MISSED = {
-    "acrobot_unit": "cost 1.19 x reference (T 4.909 s vs 4.068 s, which 1 of 200 reference starts found)",
-    "paa_three_link": "cost 1.023 x reference (T 1.1865 s vs 1.1806 s, another effort split)",
-    "realaigym_acrobot": "cost 1.092 x reference (T 1.933 s vs 1.778 s, found by 1 of 200 reference starts)",
+    "acrobot_unit": "cost 1.04 x reference (T 4.238 s vs 4.068 s, which 1 of 200 reference starts found)",
 }
 
 

@@ -43,7 +43,10 @@ class Provided:
     and keep the best distinct ones."""
     screening: dict[str, Any] = field(default_factory=dict)
     """Overrides of ``initial_guess.screening`` for these guesses (``intervals``, ``agree``,
-    ``min_starts``)."""
+    ``min_starts``, ``hops``, ``hop_patience``)."""
+    hop: Callable[[Guess, int], Guess] | None = None
+    """``hop(centre, index)``: a perturbation of a converged coarse solution, for the screening's
+    basin hops (None: no hops)."""
 
 
 def perturbed(guess: Guess, relative: float, rng: np.random.Generator) -> Guess:

@@ -19,11 +19,21 @@ K, the number of half-swings the path makes, is drawn from 1 to about 2 T / peri
 that needs several pumps starts from paths that swing). The paths satisfy the boundary states
 but not the dynamics: the coarse collocation solves of the screening make them dynamic, and the
 best basins reached by several independent starts go on to the fine mesh.
+
+When the starts do not agree (on the zoo's Acrobots every converged start lands in a basin of its
+own), the screening hops (:func:`hopper`, monotonic basin hopping): the best coarse solution is
+replayed on a perturbed horizon with waves added to its path, and now and then a revolution of a
+free joint, and solved again for the objective. A hop starts near a dynamic path, so it costs a
+fraction of a start (0.1-0.3 s against about 1 s on acrobot_unit's coarse mesh), and a sequence
+of hops walks down a funnel of basins that independent starts reach only by chance: from the
+best of 16 starts, realaigym_acrobot's hops reach the reference's T* = 1.778 s, which 1 of the
+reference's 200 starts found.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -140,6 +150,57 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
     return guesses + turned, scales
 
 
+def hopper(task: TaskOCP, spec) -> Callable[[Guess, int], Guess]:
+    """The basin hops of the screening (:func:`planner.planning.screening.screen`): ``hop(centre,
+    index)`` is the converged coarse solution ``centre`` moved to another basin's neighbourhood,
+    drawn from its own stream (``numpy.random.default_rng([spec.seed, 2, index])``): the horizon
+    scaled by exp(N(0, 0.25^2)) (the path replayed on it, velocities rescaled, the same torques),
+    plus sum_{k=1..4} a_k sin(k pi s) on every joint with a_k ~ N(0, (sigma / k)^2) and sigma
+    log-uniform in ``spec.hop_amplitudes``, and for a share ``spec.hop_revolutions`` a revolution
+    (+-2 pi, the raised-cosine bump of :func:`_excursion`) on a joint free to turn other than the
+    base. The boundary angles stay exact; the waves' slopes change the end velocities, which the
+    collocation's boundary conditions restore."""
+    nq = task.robot.nq
+    turning = [j for j in _turning_joints(task) if j > 0]
+    low, high = (math.log(a) for a in spec.hop_amplitudes)
+    k = np.arange(1, 5, dtype=float)
+
+    def hop(centre: Guess, index: int) -> Guess:
+        rng = np.random.default_rng([spec.seed, 2, index])
+        draw = rng.uniform(size=6)
+        T = centre.T * math.exp(0.25 * rng.standard_normal())
+        sigma = math.exp(low + (high - low) * draw[0])
+        amplitudes = rng.normal(0.0, sigma, (len(k), nq)) / k[:, None]
+        label = f"hop {index + 1} (T = {T:.3g} s, waves of {sigma:.2g} rad"
+        bump: Excursion | None = None
+        if turning and draw[1] < spec.hop_revolutions:
+            centre_s = 0.3 + 0.5 * draw[3]
+            joint = turning[min(int(draw[2] * len(turning)), len(turning) - 1)]
+            turn = math.copysign(2.0 * math.pi, draw[4] - 0.5)
+            bump = (joint, turn, centre_s, 0.8 * min(centre_s, 1 - centre_s))
+            label += f", joint {joint + 1} around by {bump[1]:.2g} rad"
+
+        def state(t):
+            s = np.clip(np.atleast_1d(t) / T, 0.0, 1.0)
+            x = np.array(np.atleast_2d(centre.state(s * centre.T)), dtype=float)
+            x[:, nq:] *= centre.T / T
+            x[:, :nq] += np.sin(math.pi * s[:, None] * k[None, :]) @ amplitudes
+            x[:, nq:] += (math.pi * k[None, :] * np.cos(math.pi * s[:, None] * k[None, :])) @ amplitudes / T
+            if bump is not None:
+                b, db = _excursion(s, bump[2], bump[3])
+                x[:, bump[0]] += bump[1] * b
+                x[:, nq + bump[0]] += bump[1] * db / T
+            return x
+
+        def control(t):
+            s = np.clip(np.atleast_1d(t) / T, 0.0, 1.0)
+            return np.atleast_2d(centre.control(s * centre.T))
+
+        return Guess(state, control, T, label + ")")
+
+    return hop
+
+
 def _turning_joints(task: TaskOCP) -> list[int]:
     """The joints free to turn a revolution and back in a path: position bounds at least 4 pi
     apart (unbounded: continuous joints, or +-pi URDF limits read as none)."""
@@ -164,12 +225,16 @@ def provide(request: GuessRequest) -> Provided:
         guesses,
         record={"scales": scales.as_dict()},
         screen=True,
+        hop=hopper(request.task, spec) if spec.hops > 0 else None,
         screening={
             "intervals": intervals,
             "agree": spec.agree,
             "min_starts": spec.min_starts,
             "max_iterations": spec.max_iterations,
             "effort_steps": spec.effort_steps,
+            "hops": spec.hops,
+            "hop_patience": spec.hop_patience,
+            "hop_chains": spec.hop_chains,
             "keep": spec.keep,
             "keep_within": spec.keep_within,
             "workers": spec.workers,
@@ -177,4 +242,4 @@ def provide(request: GuessRequest) -> Provided:
     )
 
 
-__all__ = ["provide", "random_guesses", "random_path"]
+__all__ = ["hopper", "provide", "random_guesses", "random_path"]

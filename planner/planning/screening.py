@@ -45,6 +45,9 @@ class Screening:
     """Processes the starts ran in."""
     schedule: list[dict] = field(default_factory=list)
     """The solves of each start: weights, torque scale and whether the horizon was fixed."""
+    hops: list[dict] = field(default_factory=list)
+    """Per basin hop (after the starts, see :func:`screen`): the row of a start, and ``improved``
+    (it became the centre of the next hops)."""
     wall_time_s: float = 0.0
 
     @property
@@ -68,8 +71,80 @@ class Screening:
             "stopped_early": self.stopped_early,
             "workers": self.workers,
             "schedule": self.schedule,
+            "hops": self.hops,
+            "hop_counts": {
+                "hops": len(self.hops),
+                "converged": sum(bool(r["success"]) for r in self.hops),
+                "improved": sum(bool(r["improved"]) for r in self.hops),
+            },
             "wall_time_s": self.wall_time_s,
         }
+
+
+def _row(label: str, solution: OCPSolution, say: Callable[[str], None]) -> dict:
+    """The record of one coarse solve (and its progress line)."""
+    say(f"  {label}: {solution.result.status}, T = {solution.T:.5g} s, cost = {solution.cost:.5g}")
+    return {
+        "label": label,
+        "status": solution.result.status,
+        "success": solution.success,
+        "T": solution.T,
+        "cost": solution.cost,
+        "iterations": solution.iterations,
+        "solve_time_s": solution.solve_time_s,
+    }
+
+
+def _hop(
+    runner: _Serial | _Pooled,
+    hop: Callable[[Guess, int], Guess],
+    found: list[tuple[float, OCPSolution, str]],
+    record: Screening,
+    say: Callable[[str], None],
+    *,
+    hops: int,
+    patience: int,
+    chains: int,
+    batch: int,
+    budget: Budget | None,
+) -> None:
+    """Monotonic basin hopping (see :func:`screen`): ``chains`` chains, each from the next best
+    distinct basin of the starts, sharing ``hops``; the converged hops are added to ``found`` and
+    recorded in ``record.hops``."""
+    centres: list[tuple[float, OCPSolution, str]] = []
+    for item in sorted(found, key=lambda item: item[0]):
+        if all(abs(item[0] - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in centres):
+            centres.append(item)
+    index = 0
+    for chain, (cost, solution, label) in enumerate(centres[:chains]):
+        centre, since = solution.as_guess(label), 0
+        say(
+            f"basin hopping from cost {cost:.5g} "
+            f"(chain {chain + 1}, {patience} hops in a row without gain) ..."
+        )
+        while index < hops and since < patience:
+            if budget is not None and not budget.allows(f"basin hopping ({hops - index} hops)"):
+                say(f"  time budget spent: {hops - index} hops not run")
+                return
+            moved = [hop(centre, index + i) for i in range(min(batch, hops - index))]
+            futures = [
+                runner.submit(runner.disc.guess(g.state, g.control, g.T), Schedule.single()) for g in moved
+            ]
+            for guess, future in zip(moved, futures, strict=True):
+                index += 1
+                result = runner.solution(future)
+                row = _row(guess.label, result, say)
+                row["chain"], row["improved"] = chain + 1, False
+                record.hops.append(row)
+                if not result.success or _non_finite(row):
+                    since += 1
+                    continue
+                found.append((result.cost, result, guess.label))
+                if result.cost < cost - 1e-4 * max(1.0, abs(cost)):
+                    cost, centre, since, row["improved"] = result.cost, result.as_guess(guess.label), 0, True
+                    say(f"  new centre: cost {cost:.5g}, T = {result.T:.5g} s")
+                else:
+                    since += 1
 
 
 def _non_finite(row: dict) -> bool:
@@ -158,6 +233,7 @@ def screen(
     executor: Executor | None = None,
     workers: int = 1,
     budget: Budget | None = None,
+    hop: Callable[[Guess, int], Guess] | None = None,
 ) -> tuple[list[Guess], Screening]:
     """The best ``initial_guess.screening.keep`` distinct coarse solutions (by cost; distinct: 1e-3
     relative), as guesses marked converged (``info["converged"]``), best first.
@@ -168,9 +244,21 @@ def screen(
     independent tasks, one batch of ``workers`` queued ahead of the batch being read; the
     agreement rule is applied after each batch of results in the order of ``guesses``, so the
     result does not depend on which worker finished first (the queued starts the rule did not
-    need are cancelled, or run out unread). ``budget``: no batch is read once it is spent."""
+    need are cancelled, or run out unread). ``budget``: no batch is read once it is spent.
+
+    Basin hopping (``overrides`` ``hops`` > 0 and a ``hop(centre, index)`` perturbation, see
+    :func:`planner.guesses.random_paths.hopper`): when the starts did not agree, the best coarse
+    solution so far is perturbed and the perturbation solved for the objective alone (one solve
+    from a path that is nearly dynamic, a fraction of a start's cost); a hop that lowers the best
+    cost by more than 1e-4 relative becomes the centre of the next ones (monotonic basin hopping).
+    Hopping stops after ``hop_patience`` hops in a row without such a gain, after ``hops`` hops, or
+    at the budget. The hops run ``workers`` at a time from the same centre, read in order, so the
+    result does not depend on the workers' timing. Their solutions join the starts' in the choice
+    of the kept basins."""
     overrides = dict(overrides or {})
     intervals, keep_within = overrides.pop("intervals", None), overrides.pop("keep_within", math.inf)
+    hops, patience = overrides.pop("hops", 0), overrides.pop("hop_patience", 1)
+    chains = overrides.pop("hop_chains", 1)
     spec = problem.initial_guess.screening.model_copy(update=overrides)
     coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
     tr = coarse.transcription
@@ -190,6 +278,7 @@ def screen(
         )
         found: list[tuple[float, OCPSolution, str]] = []
         queued: deque[Future] = deque()
+        agreed = False
         for first in range(0, len(guesses), batch):
             chunk = guesses[first : first + batch]
             if budget is not None and not budget.allows(f"screening of {len(guesses) - first} starts"):
@@ -199,27 +288,28 @@ def screen(
                 queued.append(runner.submit(runner.disc.guess(g.state, g.control, g.T), schedule))
             for guess in chunk:
                 solution = runner.solution(queued.popleft())
-                record.rows.append(
-                    {
-                        "label": guess.label,
-                        "status": solution.result.status,
-                        "success": solution.success,
-                        "T": solution.T,
-                        "cost": solution.cost,
-                        "iterations": solution.iterations,
-                        "solve_time_s": solution.solve_time_s,
-                    }
-                )
-                say(
-                    f"  {guess.label}: {solution.result.status}, T = {solution.T:.5g} s, cost = {solution.cost:.5g}"
-                )
+                record.rows.append(_row(guess.label, solution, say))
                 if solution.success and not _non_finite(record.rows[-1]):
                     found.append((solution.cost, solution, guess.label))
-            if len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
+            agreed = len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree
+            if agreed:
                 record.stopped_early = len(record.rows) < len(guesses)
                 break
         for future in queued:  # the starts ahead that the stop rule did not need
             future.cancel()
+        if hop is not None and hops > 0 and found and not agreed:
+            _hop(
+                runner,
+                hop,
+                found,
+                record,
+                say,
+                hops=hops,
+                patience=patience,
+                chains=chains,
+                batch=batch,
+                budget=budget,
+            )
     record.wall_time_s = time.perf_counter() - started
     counts = record.counts
     if counts["non_finite"]:
