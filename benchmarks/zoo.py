@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/zoo.py [--robots a,b] [--json out.json]``. Pr
 table: per robot, T* ours and the reference [s], cost ours / reference, whole-pipeline wall time
 [s] (robot loading, screening, fine solve, refinement, verification) and three parts of it
 (the screening's wall time; the builds and the solves of the fine and refinement NLPs), intervals
-after refinement, starts screened (converged / screened), and the status; then the medians.
+after refinement, starts screened (converged / screened), basin hops (improved / run, and the
+last that improved), and the status; then the medians.
 Targets (issue 11, this 2-core machine): zoo median <= 10 s, no robot above 60 s.
 """
 
@@ -33,7 +34,10 @@ def run(name: str) -> dict:
     result = plan(problem)
     wall = time.perf_counter() - started
     summary = result.summary()
-    counts = (summary.get("screening") or {}).get("counts", {})
+    screening = summary.get("screening") or {}
+    counts = screening.get("counts", {})
+    hops = screening.get("hops", [])
+    gains = [i + 1 for i, h in enumerate(hops) if h["improved"]]
     steps = summary.get("steps", [])
     return {
         "robot": name,
@@ -44,6 +48,10 @@ def run(name: str) -> dict:
         "intervals": summary["transcription"]["intervals"],
         "screened": counts.get("screened"),
         "converged": counts.get("converged"),
+        "hops": len(hops),
+        "hops_improved": len(gains),
+        "last_gain": gains[-1] if gains else 0,
+        "hop_s": sum(h["solve_time_s"] for h in hops),
         # where the time went: the screening's wall time (its starts in worker processes), and
         # the NLP builds and solves of the fine mesh and the refinement rounds in this process
         "screening_s": (summary.get("screening") or {}).get("wall_time_s", 0.0),
@@ -78,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['solve_s']:.1f}",
                 str(r["intervals"]),
                 f"{r['converged']}/{r['screened']}",
+                f"{r['hops_improved']}/{r['hops']} ({r['last_gain']})",
                 r["status"],
             ]
         )
@@ -97,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
             "NLP solves [s]",
             "intervals",
             "starts",
+            "hops",
             "status",
         ],
         rows,
