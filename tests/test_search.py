@@ -134,7 +134,7 @@ def test_a_share_of_the_random_paths_turns_a_free_joint_around_and_back():
         assert guess.T == base.T and guess.label == base.label
         assert np.array_equal(guess.state(s * guess.T), base.state(s * base.T))
     copies = guesses[starts:]
-    assert 0.1 * starts <= len(copies) <= 0.6 * starts, len(copies)  # 0.5 x 1/2 expected: 15 here
+    assert 0.1 * starts <= len(copies) <= 0.6 * starts, len(copies)  # 0.5 x 1/2 x 16 = 4 expected, 5 here
     by_label = {g.label.rsplit(")", 1)[0]: g for g in plain}
     turned: dict[int, int] = {}
     for copy in copies:
