@@ -542,6 +542,14 @@ class RandomPathSpec(StrictModel):
             "chains of basin hops, each from the next best distinct basin of the starts, sharing the hops [-]"
         ),
     )
+    hop_round: int = Field(
+        2,
+        ge=1,
+        description=(
+            "hops solved from one centre before it may move (in parallel where there are workers; the plan "
+            "does not depend on their number) [-]"
+        ),
+    )
     hop_amplitudes: tuple[Annotated[Number, Field(gt=0)], Annotated[Number, Field(gt=0)]] = Field(
         (0.2, 1.0),
         description="a hop's path waves have a standard deviation drawn log-uniformly in this range [rad]",

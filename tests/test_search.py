@@ -233,7 +233,8 @@ def test_screening_discards_and_counts_starts_that_evaluate_to_nan():
 @pytest.mark.slow
 def test_screening_in_worker_processes_equals_screening_in_this_process():
     """The starts solved by a pool of 2 spawned workers give the same statuses, costs and
-    horizons as in this process (to 1e-9 relative: the same NLP, rebuilt from the problem)."""
+    horizons as in this process (to 1e-9 relative: the same NLP, rebuilt from the problem), and so
+    do the basin hops after them (rounds of ``hop_round`` hops from one centre)."""
     problem, task = _task()
     guesses = random_guesses(GuessRequest(problem, task))[0][:4]
     schedule = continuation_schedule(problem)
@@ -256,6 +257,16 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     assert len(serial.rows) == first + 1 and len(pooled.rows) == 2 * (first // 2 + 1) < len(more)
     assert [r["label"] for r in pooled.rows] == [g.label for g in more[: len(pooled.rows)]]
     assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows[: first + 1]]
+    # basin hops run in rounds of ``hop_round`` from one centre: the same hops in this process
+    # and in the pool, whatever the number of workers
+    hopping = {**overrides, "agree": 5, "hops": 8, "hop_patience": 8, "hop_round": 2}
+    hop = random_paths.hopper(task, problem.initial_guess.random)
+    _, serial = screen(problem, task, guesses[:2], schedule, overrides=hopping, hop=hop)
+    _, pooled = screen(problem, task, guesses[:2], schedule, overrides=hopping, hop=hop, workers=2)
+    assert len(serial.hops) == 8 and [r["label"] for r in pooled.hops] == [r["label"] for r in serial.hops]
+    for a, b in zip(serial.hops, pooled.hops, strict=True):
+        assert (b["status"], b["improved"]) == (a["status"], a["improved"])
+        assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
 
 
 def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit(monkeypatch):

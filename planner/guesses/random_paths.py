@@ -235,6 +235,7 @@ def provide(request: GuessRequest) -> Provided:
             "hops": spec.hops,
             "hop_patience": spec.hop_patience,
             "hop_chains": spec.hop_chains,
+            "hop_round": spec.hop_round,
             "keep": spec.keep,
             "keep_within": spec.keep_within,
             "workers": spec.workers,

@@ -105,12 +105,12 @@ def _hop(
     hops: int,
     patience: int,
     chains: int,
-    batch: int,
+    rounds: int,
     budget: Budget | None,
 ) -> None:
     """Monotonic basin hopping (see :func:`screen`): ``chains`` chains, each from the next best
-    distinct basin of the starts, sharing ``hops``; the converged hops are added to ``found`` and
-    recorded in ``record.hops``."""
+    distinct basin of the starts, sharing ``hops``, in rounds of ``rounds`` hops from one centre;
+    the converged hops are added to ``found`` and recorded in ``record.hops``."""
     centres: list[tuple[float, OCPSolution, str]] = []
     for item in sorted(found, key=lambda item: item[0]):
         if all(abs(item[0] - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in centres):
@@ -126,7 +126,7 @@ def _hop(
             if budget is not None and not budget.allows(f"basin hopping ({hops - index} hops)"):
                 say(f"  time budget spent: {hops - index} hops not run")
                 return
-            moved = [hop(centre, index + i) for i in range(min(batch, hops - index))]
+            moved = [hop(centre, index + i) for i in range(min(rounds, hops - index))]
             futures = [
                 runner.submit(runner.disc.guess(g.state, g.control, g.T), Schedule.single()) for g in moved
             ]
@@ -252,13 +252,13 @@ def screen(
     from a path that is nearly dynamic, a fraction of a start's cost); a hop that lowers the best
     cost by more than 1e-4 relative becomes the centre of the next ones (monotonic basin hopping).
     Hopping stops after ``hop_patience`` hops in a row without such a gain, after ``hops`` hops, or
-    at the budget. The hops run ``workers`` at a time from the same centre, read in order, so the
-    result does not depend on the workers' timing. Their solutions join the starts' in the choice
-    of the kept basins."""
+    at the budget. The hops run in rounds of ``hop_round`` from the same centre (in parallel where
+    there are workers), read in order, so the result depends neither on the workers' timing nor
+    on their number. Their solutions join the starts' in the choice of the kept basins."""
     overrides = dict(overrides or {})
     intervals, keep_within = overrides.pop("intervals", None), overrides.pop("keep_within", math.inf)
     hops, patience = overrides.pop("hops", 0), overrides.pop("hop_patience", 1)
-    chains = overrides.pop("hop_chains", 1)
+    chains, rounds = overrides.pop("hop_chains", 1), overrides.pop("hop_round", 1)
     spec = problem.initial_guess.screening.model_copy(update=overrides)
     coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
     tr = coarse.transcription
@@ -307,7 +307,7 @@ def screen(
                 hops=hops,
                 patience=patience,
                 chains=chains,
-                batch=batch,
+                rounds=rounds,
                 budget=budget,
             )
     record.wall_time_s = time.perf_counter() - started
