@@ -449,8 +449,8 @@ def test_basin_hops_keep_the_boundary_states_and_turn_a_free_joint_once_around()
     """A basin hop (``random_paths.hopper``) of a coarse solution: the same boundary angles
     (1e-12), velocities the time derivative of its angles (1e-6), a horizon within
     exp(+-1.25) of the centre's (5 standard deviations), the same hop for the same index, and for
-    a share ``hop_revolutions`` (0.3) of the hops exactly one revolution (2 pi, 1e-9 rad) added
-    to the elbow, never to the base. A joint limited to less than 4 pi is never turned."""
+    a share ``hop_revolutions`` (0.3) of the hops one revolution added to the elbow (its peak
+    2 pi to 1e-9 rad, seen on 401 samples to 1e-3), never to the base. A joint limited to less than 4 pi is never turned."""
     problem, task = _task()
     spec = problem.initial_guess.random.model_copy(update={"hop_amplitudes": (1e-12, 1e-12)})
     centre = random_guesses(GuessRequest(problem, task))[0][2]
@@ -537,8 +537,8 @@ def test_a_warm_solve_from_a_screened_guess_that_runs_long_gives_way_to_the_cold
     ``pipeline.WARM_ITERATIONS`` (500) iterations, and cold when that fails: one of acrobot_large's
     kept basins wandered 3000 iterations (80 s) to T = 29 s warm where its cold solve converged in
     65. Here the limit is 1 iteration: every warm solve of Spong's screened guesses stops at it,
-    the cold solve follows, and the plan is solved. With the default limit the warm solves converge
-    (4-15 iterations on this problem) and no cold solve runs."""
+    the cold solve follows, and the plan is solved. With the default limit the warm solves of the
+    kept guesses converge: the first calls are warm and succeed."""
     from planner.ocp import solve as solve_module
     from planner.planning import pipeline
 

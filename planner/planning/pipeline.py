@@ -40,7 +40,7 @@ Log = Callable[[str], None]
 
 WARM_ITERATIONS = 500
 """Iteration limit of the warm solve from a screened guess (a converged coarse solution). Those
-took 4-371 iterations on the shipped problems and the zoo; one of acrobot_large's kept basins
+took 4-371 iterations on the shipped problems (4.2, 4.3, 4.4, Spong); one of acrobot_large's kept basins
 wandered off to T = 29 s in the 3000 of the problem's limit (80 s) where its cold solve converged
 in 65. A warm start that needs more than this is not near its optimum: the cold solve decides."""
 
