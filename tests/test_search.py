@@ -450,7 +450,9 @@ def test_basin_hops_keep_the_boundary_states_and_turn_a_free_joint_once_around()
     (1e-12), velocities the time derivative of its angles (1e-6), a horizon within
     exp(+-1.25) of the centre's (5 standard deviations), the same hop for the same index, and for
     a share ``hop_revolutions`` (0.3) of the hops one revolution added to the elbow (its peak
-    2 pi to 1e-9 rad, seen on 401 samples to 1e-3), never to the base. A joint limited to less than 4 pi is never turned."""
+    2 pi to 1e-9 rad, seen on 401 samples to 1e-3), never to the base. The horizon stays within
+    the problem's bounds and is kept where the problem fixes it. A joint limited to less than 4 pi
+    is never turned."""
     problem, task = _task()
     spec = problem.initial_guess.random.model_copy(update={"hop_amplitudes": (1e-12, 1e-12)})
     centre = random_guesses(GuessRequest(problem, task))[0][2]
@@ -478,6 +480,11 @@ def test_basin_hops_keep_the_boundary_states_and_turn_a_free_joint_once_around()
         else:
             assert np.abs(change[:, 1]).max() <= 1e-9, moved.label
     assert 4 <= turned <= 20, turned  # 0.3 x 40 = 12 expected
+    # the horizon stays within the problem's bounds (here at most 30 s), and fixed where it is fixed
+    late = Guess(centre.state, centre.control, 29.0, "late")
+    assert max(hop(late, i).T for i in range(40)) == task.ocp.T_bounds[1] == 30.0
+    _, fixed = _task(MINIMAL.replace("time: 1.0, effort: 1.0e-3", "effort: 1.0").replace("T: free", "T: 3.0"))
+    assert {hopper(fixed, spec)(centre, i).T for i in range(10)} == {centre.T}
     limited = MINIMAL.replace("{effort_limit: 8.0}", "{effort_limit: 8.0, position_limits: [-3, 3]}")
     problem, task = _task(limited)
     assert not any("around" in hopper(task, spec)(centre, i).label for i in range(40))

@@ -38,6 +38,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..ocp.guess import Guess
+from ..problem import RandomPathSpec
 from ..tasks import TaskOCP
 from .base import GuessRequest, Provided
 from .scales import Scales, robot_scales
@@ -150,7 +151,7 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
     return guesses + turned, scales
 
 
-def hopper(task: TaskOCP, spec) -> Callable[[Guess, int], Guess]:
+def hopper(task: TaskOCP, spec: RandomPathSpec) -> Callable[[Guess, int], Guess]:
     """The basin hops of the screening (:func:`planner.planning.screening.screen`): ``hop(centre,
     index)`` is the converged coarse solution ``centre`` moved to another basin's neighbourhood,
     drawn from its own stream (``numpy.random.default_rng([spec.seed, 2, index])``): the horizon
@@ -158,17 +159,21 @@ def hopper(task: TaskOCP, spec) -> Callable[[Guess, int], Guess]:
     plus sum_{k=1..4} a_k sin(k pi s) on every joint with a_k ~ N(0, (sigma / k)^2) and sigma
     log-uniform in ``spec.hop_amplitudes``, and for a share ``spec.hop_revolutions`` a revolution
     (+-2 pi, the raised-cosine bump of :func:`_excursion`) on a joint free to turn other than the
-    base. The boundary angles stay exact; the waves' slopes change the end velocities, which the
+    base. The horizon stays within the problem's bounds (and fixed where the problem fixes it).
+    The boundary angles stay exact; the waves' slopes change the end velocities, which the
     collocation's boundary conditions restore."""
     nq = task.robot.nq
     turning = [j for j in _turning_joints(task) if j > 0]
     low, high = (math.log(a) for a in spec.hop_amplitudes)
     k = np.arange(1, 5, dtype=float)
+    lo_T, hi_T = task.ocp.T_bounds
 
     def hop(centre: Guess, index: int) -> Guess:
         rng = np.random.default_rng([spec.seed, 2, index])
         draw = rng.uniform(size=6)
-        T = centre.T * math.exp(0.25 * rng.standard_normal())
+        T = float(np.clip(centre.T * math.exp(0.25 * rng.standard_normal()), lo_T, hi_T))
+        if task.ocp.T is not None:
+            T = centre.T
         sigma = math.exp(low + (high - low) * draw[0])
         amplitudes = rng.normal(0.0, sigma, (len(k), nq)) / k[:, None]
         label = f"hop {index + 1} (T = {T:.3g} s, waves of {sigma:.2g} rad"
