@@ -94,6 +94,18 @@ objective: {time: 1.0}
     assert robot_scales(planar_task).period is None
 
 
+def _assert_ends_and_velocities(guess: Guess, task) -> None:
+    """The guess's angles at t = 0 and T are the boundary angles (1e-12), and its velocity is the
+    time derivative of its angles (central differences, 1e-6)."""
+    ends = guess.state(np.array([0.0, guess.T]))
+    assert np.allclose(ends[0, :2], task.x0_guess[:2], atol=1e-12)
+    assert np.allclose(ends[1, :2], task.xT_guess[:2], atol=1e-12)
+    t = np.linspace(0.1, 0.9, 9) * guess.T
+    h = 1e-6 * guess.T
+    dq = (guess.state(t + h)[:, :2] - guess.state(t - h)[:, :2]) / (2 * h)
+    assert np.allclose(dq, guess.state(t)[:, 2:], atol=1e-6 * max(1.0, np.abs(dq).max()))
+
+
 def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
     """Each random path starts and ends exactly at the boundary states (to 1e-12), at rest, and
     its velocity is the time derivative of its angles (central differences, 1e-6)."""
@@ -103,13 +115,7 @@ def test_random_paths_meet_the_boundary_states_with_consistent_velocities():
     lo, hi = (f * scales.horizon for f in problem.initial_guess.random.horizons)
     for guess in guesses:
         assert lo * (1 - 1e-12) <= guess.T <= hi * (1 + 1e-12)
-        ends = guess.state(np.array([0.0, guess.T]))
-        assert np.allclose(ends[0, :2], task.x0_guess[:2], atol=1e-12)
-        assert np.allclose(ends[1, :2], task.xT_guess[:2], atol=1e-12)
-        t = np.linspace(0.1, 0.9, 9) * guess.T
-        h = 1e-6 * guess.T
-        dq = (guess.state(t + h)[:, :2] - guess.state(t - h)[:, :2]) / (2 * h)
-        assert np.allclose(dq, guess.state(t)[:, 2:], atol=1e-6 * max(1.0, np.abs(dq).max()))
+        _assert_ends_and_velocities(guess, task)
     # a damaged path (amplitudes that do not vanish at the ends) is caught by the same check
     bad = random_path(task.x0_guess, task.xT_guess, 3.0, np.ones((2, 2)), task.ocp.nu, "bad")
     bent = Guess(lambda t: bad.state(t) + 0.1, bad.control, bad.T)
@@ -464,13 +470,7 @@ def test_basin_hops_keep_the_boundary_states_and_turn_a_free_joint_once_around()
         assert moved.label == hop(centre, index).label
         assert np.array_equal(moved.state(s * moved.T), hop(centre, index).state(s * moved.T))
         assert math.exp(-1.25) <= moved.T / centre.T <= math.exp(1.25)
-        ends = moved.state(np.array([0.0, moved.T]))
-        assert np.allclose(ends[0, :2], task.x0_guess[:2], atol=1e-12)
-        assert np.allclose(ends[1, :2], task.xT_guess[:2], atol=1e-12)
-        t = np.linspace(0.1, 0.9, 9) * moved.T
-        h = 1e-6 * moved.T
-        dq = (moved.state(t + h)[:, :2] - moved.state(t - h)[:, :2]) / (2 * h)
-        assert np.allclose(dq, moved.state(t)[:, 2:], atol=1e-6 * max(1.0, np.abs(dq).max()))
+        _assert_ends_and_velocities(moved, task)
         change = moved.state(s * moved.T)[:, :2] - centre.state(s * centre.T)[:, :2]
         assert np.abs(change[:, 0]).max() <= 1e-9, moved.label
         if "around" in moved.label:

@@ -73,6 +73,15 @@ Excursion = tuple[int, float, float, float]
 """(joint index, amplitude [rad], centre, half-width) of a bump in s = t / T."""
 
 
+def _add_excursion(q: np.ndarray, v: np.ndarray, s: np.ndarray, excursion: Excursion, T: float) -> None:
+    """Add the bump ``excursion`` to the angles ``q`` and velocities ``v`` (rows at s = t / T),
+    in place."""
+    joint, amplitude, centre, width = excursion
+    b, db = _excursion(s, centre, width)
+    q[:, joint] += amplitude * b
+    v[:, joint] += amplitude * db / T
+
+
 def random_path(
     x0: np.ndarray,
     xT: np.ndarray,
@@ -98,10 +107,7 @@ def random_path(
         q = q0 + rho * (qT - q0) + waves @ amplitudes
         v = (drho * (qT - q0) + slopes @ amplitudes) / T
         if excursion is not None:
-            joint, amplitude, centre, width = excursion
-            b, db = _excursion(s[:, 0], centre, width)
-            q[:, joint] += amplitude * b
-            v[:, joint] += amplitude * db / T
+            _add_excursion(q, v, s[:, 0], excursion, T)
         return np.hstack([q, v])
 
     return Guess(state, lambda t: np.zeros((len(np.atleast_1d(t)), nu)), T, label)
@@ -192,9 +198,7 @@ def hopper(task: TaskOCP, spec: RandomPathSpec) -> Callable[[Guess, int], Guess]
             x[:, :nq] += np.sin(math.pi * s[:, None] * k[None, :]) @ amplitudes
             x[:, nq:] += (math.pi * k[None, :] * np.cos(math.pi * s[:, None] * k[None, :])) @ amplitudes / T
             if bump is not None:
-                b, db = _excursion(s, bump[2], bump[3])
-                x[:, bump[0]] += bump[1] * b
-                x[:, nq + bump[0]] += bump[1] * db / T
+                _add_excursion(x[:, :nq], x[:, nq:], s, bump, T)
             return x
 
         def control(t):

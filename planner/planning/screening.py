@@ -95,6 +95,15 @@ def _row(label: str, solution: OCPSolution, say: Callable[[str], None]) -> dict:
     }
 
 
+def _distinct(found: list[tuple[float, OCPSolution, str]]) -> list[tuple[float, OCPSolution, str]]:
+    """The distinct basins of ``found`` (costs more than 1e-3 relative apart), best first."""
+    basins: list[tuple[float, OCPSolution, str]] = []
+    for item in sorted(found, key=lambda item: item[0]):
+        if all(abs(item[0] - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in basins):
+            basins.append(item)
+    return basins
+
+
 def _hop(
     runner: _Serial | _Pooled,
     hop: Callable[[Guess, int], Guess],
@@ -111,12 +120,8 @@ def _hop(
     """Monotonic basin hopping (see :func:`screen`): ``chains`` chains, each from the next best
     distinct basin of the starts, sharing ``hops``, in rounds of ``rounds`` hops from one centre;
     the converged hops are added to ``found`` and recorded in ``record.hops``."""
-    centres: list[tuple[float, OCPSolution, str]] = []
-    for item in sorted(found, key=lambda item: item[0]):
-        if all(abs(item[0] - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in centres):
-            centres.append(item)
     index = 0
-    for chain, (cost, solution, label) in enumerate(centres[:chains]):
+    for chain, (cost, solution, label) in enumerate(_distinct(found)[:chains]):
         centre, since = solution.as_guess(label), 0
         say(
             f"basin hopping from cost {cost:.5g} "
@@ -316,15 +321,9 @@ def screen(
         say(
             f"  {counts['non_finite']} of {counts['screened']} starts discarded: NaN or Inf in their evaluation"
         )
-    found.sort(key=lambda item: item[0])
-    kept: list[tuple[float, OCPSolution, str]] = []
-    for cost, solution, label in found:
-        if kept and cost > kept[0][0] + keep_within * max(1.0, abs(kept[0][0])):
-            break
-        if all(abs(cost - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in kept):
-            kept.append((cost, solution, label))
-        if len(kept) == spec.keep:
-            break
+    basins = _distinct(found)
+    best = basins[0][0] if basins else 0.0
+    kept = [b for b in basins if b[0] <= best + keep_within * max(1.0, abs(best))][: spec.keep]
     record.kept = [label for _, _, label in kept]
     out = []
     for _, solution, label in kept:
