@@ -1,7 +1,9 @@
 """The robot zoo (tests/zoo, issue 11): the default pipeline on minimal problem files, against
 the brute-force references of ``benchmarks/zoo_reference.json`` (``benchmarks/zoo_reference.py``).
 
-Run: ``.venv/bin/python benchmarks/zoo.py [--robots a,b] [--json out.json]``. Prints a Markdown
+Run: ``.venv/bin/python benchmarks/zoo.py [--robots a,b] [--seed S] [--json out.json]``
+(``--seed``: the random search's seed, ``initial_guess.random.seed``; default the files' 0: the
+plans of other seeds show how much a result owes to its draw). Prints a Markdown
 table: per robot, T* ours and the reference [s], cost ours / reference, whole-pipeline wall time
 [s] (robot loading, screening, fine solve, refinement, verification) and three parts of it
 (the screening's wall time; the builds and the solves of the fine and refinement NLPs), intervals
@@ -26,10 +28,12 @@ ZOO = ROOT / "tests" / "zoo"
 REFERENCE = Path(__file__).resolve().parent / "zoo_reference.json"
 
 
-def run(name: str) -> dict:
+def run(name: str, seed: int | None = None) -> dict:
     from planner import Problem, plan
 
     problem = Problem.from_yaml(ZOO / f"{name}.yaml")
+    if seed is not None:
+        problem.initial_guess.random.seed = seed
     started = time.perf_counter()
     result = plan(problem)
     wall = time.perf_counter() - started
@@ -41,6 +45,7 @@ def run(name: str) -> dict:
     steps = summary.get("steps", [])
     return {
         "robot": name,
+        "seed": problem.initial_guess.random.seed,
         "status": result.status,
         "T": summary["final_time"],
         "cost": summary["cost"],
@@ -63,13 +68,14 @@ def run(name: str) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", help="comma-separated zoo robots (default: all)")
+    parser.add_argument("--seed", type=int, help="seed of the random search (default: the files' own, 0)")
     parser.add_argument("--json", help="also write the rows to this JSON file")
     args = parser.parse_args(argv)
     reference = json.loads(REFERENCE.read_text())["robots"]
     names = args.robots.split(",") if args.robots else sorted(p.stem for p in ZOO.glob("*.yaml"))
     rows, records = [], []
     for name in names:
-        r = run(name)
+        r = run(name, args.seed)
         ref = reference[name]
         r["T_reference"], r["cost_reference"] = ref["T_star_s"], ref["cost"]
         r["cost_ratio"] = r["cost"] / ref["cost"] if r["cost"] is not None else float("nan")
@@ -116,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"\nmedian wall {statistics.median(walls):.1f} s, max {max(walls):.1f} s; "
         f"median cost ratio {statistics.median(ratios):.4f}, max {max(ratios):.4f}; "
+        f"within 0.5 % of the reference (or below it) {sum(x <= 1.005 for x in ratios)} of {len(ratios)}; "
         f"solved {sum(r['status'] == 'solved' for r in records)} of {len(records)}"
     )
     if args.json:

@@ -508,9 +508,32 @@ class RandomPathSpec(StrictModel):
         10, ge=2, description="coarse intervals per oscillation period over the longest horizon [-]"
     )
     max_iterations: int = Field(
-        150,
+        200,
         ge=1,
         description="NLP iterations of each coarse solve of a start (a start that needs more is dropped) [-]",
+    )
+    start_solve: Literal["objective", "continuation", "alternate"] = Field(
+        "alternate",
+        description=(
+            "each start's coarse solve: the objective alone (one solve: cheap, and enough where the torque is "
+            "strong), the continuation (a fixed-horizon minimum-effort solve, effort_steps effort weights, the "
+            "objective: finds the pumping swing-ups of weak motors), or alternate (the odd starts continue, "
+            "the even ones solve the objective) [-]"
+        ),
+    )
+    start_options: dict[str, Any] = Field(
+        default_factory=lambda: {"mu_strategy": "adaptive"},
+        description=(
+            "solver options of the starts' coarse solves, under the problem's own (the hops use the problem's "
+            "alone) [-]"
+        ),
+    )
+    scaling: Literal["robot", "none"] = Field(
+        "none",
+        description=(
+            "NLP variable scaling of the starts' and hops' coarse solves (see transcription.scaling; the fine "
+            "solves keep the transcription's) [-]"
+        ),
     )
     effort_steps: int = Field(
         1,
@@ -549,6 +572,19 @@ class RandomPathSpec(StrictModel):
             "hops solved from one centre before it may move (in parallel where there are workers; the plan "
             "does not depend on their number) [-]"
         ),
+    )
+    hop_check: int = Field(
+        8,
+        ge=0,
+        description=(
+            "basin hops after starts that agreed, to test the agreement: a hop that finds a better basin "
+            "turns them into a chain of hop_patience (0: no hops after agreement) [-]"
+        ),
+    )
+    hop_iterations: int = Field(
+        150,
+        ge=1,
+        description="NLP iterations of each hop's coarse solve (a hop that needs more is dropped) [-]",
     )
     hop_amplitudes: tuple[Annotated[Number, Field(gt=0)], Annotated[Number, Field(gt=0)]] = Field(
         (0.2, 1.0),

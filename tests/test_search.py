@@ -265,6 +265,14 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows[: first + 1]]
     # basin hops run in rounds of ``hop_round`` from one centre: the same hops in this process
     # and in the pool, whatever the number of workers
+    # the coarse NLP scaled by the robot: the workers scale it as this process does
+    scaled = {**overrides, "scaling": "robot"}
+    _, serial = screen(problem, task, guesses[:2], schedule, overrides=scaled)
+    _, pooled = screen(problem, task, guesses[:2], schedule, overrides=scaled, workers=2)
+    assert pooled.transcription == serial.transcription == "radau degree 3, N = 30, scaled by the robot"
+    for a, b in zip(serial.rows, pooled.rows, strict=True):
+        assert (b["status"], b["iterations"]) == (a["status"], a["iterations"])
+        assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
     hopping = {**overrides, "agree": 5, "hops": 8, "hop_patience": 8, "hop_round": 2}
     hop = random_paths.hopper(task, problem.initial_guess.random)
     _, serial = screen(problem, task, guesses[:2], schedule, overrides=hopping, hop=hop)
@@ -573,3 +581,178 @@ def test_a_warm_solve_from_a_screened_guess_that_runs_long_gives_way_to_the_cold
         calls
     )
     assert all(not warm and ok for warm, ok, _ in calls[1 : 2 * kept : 2]), calls
+
+
+def test_the_starts_alternate_between_the_continuation_and_the_objective_alone():
+    """``random.start_solve: alternate`` (the default): the odd starts (1st, 3rd, ...) run the
+    continuation (the fixed-horizon minimum-effort solve, one effort step, the objective: 3
+    solves), the even ones the objective alone (1 solve: on the zoo's strong robots as good and a
+    third of the cost; the weak ones need the continuation's pumping swings); a turned copy is
+    solved as its plain start is. The screening records the kind and the solves of each start.
+    ``objective`` and ``continuation`` make every start one kind."""
+    problem, task = _task()
+    guesses, _ = random_guesses(GuessRequest(problem, task))
+    starts = problem.initial_guess.random.starts
+    assert [g.info["solve"] for g in guesses[:starts]] == ["continuation", "objective"] * (starts // 2)
+    plain = {g.label.rsplit(")", 1)[0]: g for g in guesses[:starts]}
+    assert len(guesses) > starts
+    for copy in guesses[starts:]:
+        assert copy.info["after_agreement"], copy.label
+        assert copy.info["solve"] == plain[copy.label.split(", joint")[0]].info["solve"], copy.label
+    assert not any(g.info.get("after_agreement") for g in guesses[:starts])
+    for kind in ("objective", "continuation"):
+        one = Problem.from_text(MINIMAL + f"initial_guess: {{random: {{start_solve: {kind}}}}}\n")
+        assert {g.info["solve"] for g in random_guesses(GuessRequest(one, task))[0]} == {kind}
+    schedule = continuation_schedule(problem, effort_steps=1)
+    overrides = {"intervals": 30, "min_starts": 2, "agree": 3}
+    _, record = screen(problem, task, guesses[:2], schedule, overrides=overrides)
+    assert [(r["solve"], r["steps"]) for r in record.rows] == [("continuation", 3), ("objective", 1)]
+
+
+def test_the_guesses_marked_to_follow_agreement_are_screened_after_the_starts_agree():
+    """Once ``agree`` starts have reached the best cost, the plain starts left are dropped
+    (``stopped_early``), but the guesses marked ``info["after_agreement"]`` (the turned copies:
+    on acrobot_tiny_strong 6 of the first 8 starts agreed on T = 1.07 s, and a copy that turns the
+    elbow reached the basin of T* = 0.77 s) are still screened. Unmarked, the same copy is dropped
+    with the others."""
+    problem, task = _task()
+    guesses = random_guesses(GuessRequest(problem, task))[0]
+    good = guesses[2]
+    twin = Guess(good.state, good.control, good.T, "twin")  # the same start: it agrees
+    marked = next(g for g in guesses if g.info.get("after_agreement"))
+    unmarked = Guess(marked.state, marked.control, marked.T, "unmarked copy")
+    schedule = continuation_schedule(problem, effort_steps=1)
+    overrides = {"intervals": 30, "min_starts": 2, "agree": 2}
+    order = [good, twin, guesses[3], unmarked, marked]
+    _, record = screen(problem, task, order, schedule, overrides=overrides)
+    assert record.rows[0]["success"] and record.rows[1]["cost"] == record.rows[0]["cost"]
+    assert [r["label"] for r in record.rows] == [good.label, "twin", marked.label]
+    assert record.stopped_early
+    _, unmarked_only = screen(problem, task, order[:4], schedule, overrides=overrides)
+    assert [r["label"] for r in unmarked_only.rows] == [good.label, "twin"]
+    _, all_of_them = screen(problem, task, order, schedule, overrides={**overrides, "agree": 9})
+    assert len(all_of_them.rows) == 5 and not all_of_them.stopped_early
+
+
+def test_hops_after_starts_that_agree_test_the_agreement():
+    """After starts that agreed, ``hop_check`` hops test the agreement (a wide basin can gather
+    several starts and still not be the best); without a gain in them hopping stops there, a gain
+    turns them into the usual chain of ``hop_patience``. ``hop_check: 0``: no hops after
+    agreement."""
+    problem, task = _task()
+    provided = random_paths.provide(GuessRequest(problem, task))
+    start = provided.guesses[0]
+    twin = Guess(start.state, start.control, start.T, "twin")
+    schedule = continuation_schedule(problem, effort_steps=1)
+    overrides = {"intervals": 30, "min_starts": 2, "agree": 2, "hops": 30, "hop_patience": 6}
+    _, record = screen(
+        problem, task, [start, twin], schedule, overrides={**overrides, "hop_check": 3}, hop=provided.hop
+    )
+    assert record.rows[0]["success"] and record.rows[1]["cost"] == record.rows[0]["cost"]
+    gains = [i for i, row in enumerate(record.hops) if row["improved"]]
+    assert gains and gains[0] < 3, [
+        (r["status"], r["cost"]) for r in record.hops
+    ]  # Spong's start 1: a slow basin
+    assert len(record.hops) == 30 or len(record.hops) - 1 - gains[-1] == 6
+    _, quiet = screen(
+        problem, task, [start, twin], schedule, overrides={**overrides, "hop_check": 0}, hop=provided.hop
+    )
+    assert quiet.hops == []
+    # hops that only rescale the horizon find the same basin again: the check stops after its 3
+    spec = problem.initial_guess.random.model_copy(
+        update={"hop_amplitudes": (1e-12, 1e-12), "hop_revolutions": 0}
+    )
+    _, stuck = screen(
+        problem,
+        task,
+        [start, twin],
+        schedule,
+        overrides={**overrides, "hop_check": 3},
+        hop=hopper(task, spec),
+    )
+    assert len(stuck.hops) == 3 and not any(r["improved"] for r in stuck.hops), stuck.hops
+
+
+def test_the_starts_solve_with_their_own_options_and_the_hops_with_the_problems(monkeypatch):
+    """The starts' coarse solves take ``random.start_options`` (default IPOPT's adaptive barrier:
+    from paths far from dynamic, 7 of 21 realaigym_acrobot starts converged against 2 with the
+    monotone one) under the problem's own solver options, and ``random.max_iterations`` (200);
+    the hops, which start near a dynamic path and ran 2.5 x longer with it, keep the problem's
+    options, at ``random.hop_iterations`` (150)."""
+    from planner.planning import screening
+
+    seen = []
+
+    class Recording(screening._Serial):
+        def __init__(self, coarse, task):
+            seen.append((dict(coarse.solver.options), coarse.solver.max_iterations))
+            super().__init__(coarse, task)
+
+    monkeypatch.setattr(screening, "_Serial", Recording)
+    problem, task = _task()
+    provided = random_paths.provide(GuessRequest(problem, task))
+    assert provided.screening["start_options"] == {"mu_strategy": "adaptive"}
+    assert (provided.screening["max_iterations"], provided.screening["hop_iterations"]) == (200, 150)
+    schedule = continuation_schedule(problem, effort_steps=1)
+    overrides = {
+        **{k: provided.screening[k] for k in ("start_options", "max_iterations", "hop_iterations")},
+        "intervals": 30,
+        "min_starts": 1,
+        "agree": 5,
+        "hops": 1,
+    }
+    screen(problem, task, provided.guesses[:1], schedule, overrides=overrides, hop=provided.hop)
+    assert seen == [({"mu_strategy": "adaptive"}, 200), ({}, 150)]
+    seen.clear()
+    own = Problem.from_text(MINIMAL + "solver: {options: {mu_strategy: monotone}}\n")
+    screen(own, task, provided.guesses[:1], schedule, overrides=overrides, hop=provided.hop)
+    assert seen == [({"mu_strategy": "monotone"}, 200), ({"mu_strategy": "monotone"}, 150)]
+
+
+def test_robot_scaling_of_a_task_follows_its_present_torque_bound():
+    """``TaskOCP.with_robot_scaling`` (``random.scaling: robot``): the NLP works in angles of
+    unit size, velocities divided by twice the slowest natural frequency about the start, torques
+    divided by the OCP's present bound (the provider's torque bound where one applies, as in the
+    workers); the task it came from stays unscaled."""
+    problem, task = _task()
+    omega = task.robot.slowest_frequency(task.x0_guess[:2])
+    scaled = task.with_robot_scaling()
+    assert task.ocp.x_scale is None and task.ocp.u_scale is None
+    assert np.array_equal(scaled.ocp.x_scale[:2], [1.0, 1.0])
+    assert scaled.ocp.x_scale[2:] == pytest.approx([2 * omega, 2 * omega], rel=1e-12)
+    assert np.array_equal(scaled.ocp.u_scale, [8.0])
+    assert np.array_equal(task.with_torque_bound(np.array([4.0])).with_robot_scaling().ocp.u_scale, [4.0])
+
+
+@pytest.mark.slow
+def test_the_coarse_nlp_scaled_by_the_robot_converges_where_the_raw_one_does_not():
+    """acrobot_large_strong (2 m, 20 kg links, 588.6 N m): the first 6 random starts, each solved
+    for the objective alone on the coarse mesh (200 iterations, IPOPT's adaptive barrier): in raw
+    units (torques of hundreds of N m beside angles of 1 rad) none converges, each running to the
+    iteration limit; scaled by the robot (``random.scaling: robot``) 5 of 6 do, in a fifth of the
+    iterations. Not the default: over the zoo and 3 seeds the scaled search reached the best basin
+    less often (31 of 39 plans within 0.5 % against 33), see README."""
+    problem = Problem.from_yaml(Path(__file__).parent / "zoo" / "acrobot_large_strong.yaml")
+    problem.initial_guess.random.start_solve = "objective"
+    task = build_ocp(problem, load_robot(problem))
+    guesses = random_guesses(GuessRequest(problem, task))[0][:6]
+    overrides = {
+        "intervals": 40,
+        "max_iterations": 200,
+        "start_options": {"mu_strategy": "adaptive"},
+        "min_starts": 6,
+        "agree": 7,
+    }
+    counts = {}
+    for scaling in ("none", "robot"):
+        _, record = screen(
+            problem,
+            task,
+            guesses,
+            continuation_schedule(problem),
+            overrides={**overrides, "scaling": scaling},
+        )
+        counts[scaling] = (record.counts["converged"], sum(r["iterations"] for r in record.rows))
+    assert record.transcription.endswith("scaled by the robot")
+    assert counts["none"] == (0, 1200), counts
+    assert counts["robot"][0] == 5 and counts["robot"][1] < 0.5 * 1200, counts

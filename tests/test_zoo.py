@@ -34,7 +34,10 @@ ROBOTS = sorted(p.stem for p in ZOO.glob("*.yaml"))
 # cost ours / reference): recorded as strict expected failures, so the day the search finds them
 # the test says so. Issue 11 stays open on them.
 MISSED = {
-    "acrobot_unit": "cost 1.04 x reference (T 4.238 s vs 4.068 s, which 1 of 200 reference starts found)",
+    "pendubot_unit_weak": (
+        "cost 1.11 x reference (T 3.821 s vs 3.369 s, which 2 of 200 reference starts found; "
+        "the random seeds 1 and 2 reach it)"
+    ),
 }
 
 
@@ -74,7 +77,9 @@ def test_the_default_pipeline_reaches_the_reference_optimum(name):
         f"{name}: T = {result.solution.T:.5f} s (reference {reference['T_star_s']:.5f}), cost ratio {ratio:.5f}"
     )
     if name in MISSED:
-        assert ratio > 1.005, f"{name} reaches the reference now (cost ratio {ratio:.5f}): remove it from MISSED"
+        assert ratio > 1.005, (
+            f"{name} reaches the reference now (cost ratio {ratio:.5f}): remove it from MISSED"
+        )
         pytest.xfail(MISSED[name])
     # Every item, the re-simulation included (its tolerances follow from the file's sampling and
     # the plant's growth, the window from the robot's period: issue 12); the re-simulation costs

@@ -13,8 +13,16 @@ T drawn log-uniformly from ``horizons`` x the robot's horizon estimate. For a sh
 of these starts (those whose drawn joint is not the base joint), a copy that adds to that joint a
 full-revolution excursion (a raised-cosine bump of pi to 3 pi rad, :func:`_excursion`) follows
 them all: the fastest swing-ups of the zoo's Acrobots turn the elbow once around and back (the
-reference optima reach q2 = -7.0 and -9.1 rad), which paths of 1 rad waves never start near;
-screened after the plain starts, the copies run only when those have not agreed on a best basin.
+reference optima reach q2 = -7.0 and -9.1 rad), which paths of 1 rad waves never start near.
+The copies are screened after the plain starts, and also when those agreed on a best basin
+(``info["after_agreement"]``): on acrobot_tiny_strong 6 of the first 8 starts agreed on
+T = 1.07 s, and a copy that turns the elbow led to T* = 0.77 s.
+
+Every other start (``start_solve: alternate``) is solved for the objective alone on the coarse
+mesh, the others through the continuation (at its own horizon for minimum effort, one effort
+step, the objective), each under IPOPT's adaptive barrier (``start_options``): the objective
+alone costs a third and serves the strong robots, the continuation finds the pumping swing-ups
+of weak motors (``info["solve"]``; a copy is solved as its plain start).
 K, the number of half-swings the path makes, is drawn from 1 to about 2 T / period (a swing-up
 that needs several pumps starts from paths that swing). The paths satisfy the boundary states
 but not the dynamics: the coarse collocation solves of the screening make them dynamic, and the
@@ -139,9 +147,15 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
         amplitudes = rng.normal(0.0, spec.amplitude, (K, nq))
         turns = int(rng.integers(1, swings + 1)) if i % 2 else 0  # every other start swings
         label = f"random {i + 1} (T = {T:.3g} s, {K} waves" + (f", {turns} turns" if turns else "")
+        solve = (
+            spec.start_solve
+            if spec.start_solve != "alternate"
+            else ("objective" if i % 2 else "continuation")
+        )
         guesses.append(
             random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label + ")", turns)
         )
+        guesses[-1].info["solve"] = solve
         draw = revolutions.uniform(size=6)  # drawn for every start: each start's draw is its own
         joint = turning[min(int(draw[1] * len(turning)), len(turning) - 1)] if turning else 0
         # not the base joint: turned once more around, it repeats the swing-up's own motion (on
@@ -151,9 +165,11 @@ def random_guesses(request: GuessRequest) -> tuple[list[Guess], Scales]:
             centre = 0.3 + 0.5 * draw[4]  # the bump inside (0, 1): the boundary states stay exact
             excursion = (joint, amplitude, centre, (0.5 + 0.5 * draw[5]) * min(centre, 1.0 - centre))
             label += f", joint {joint + 1} around by {amplitude:.2g} rad)"
-            turned.append(
-                random_path(task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label, turns, excursion)
+            copy = random_path(
+                task.x0_guess, task.xT_guess, T, amplitudes, task.ocp.nu, label, turns, excursion
             )
+            copy.info.update(after_agreement=True, solve=solve)
+            turned.append(copy)
     return guesses + turned, scales
 
 
@@ -240,11 +256,15 @@ def provide(request: GuessRequest) -> Provided:
             "agree": spec.agree,
             "min_starts": spec.min_starts,
             "max_iterations": spec.max_iterations,
+            "start_options": dict(spec.start_options),
+            "scaling": spec.scaling,
             "effort_steps": spec.effort_steps,
             "hops": spec.hops,
             "hop_patience": spec.hop_patience,
             "hop_chains": spec.hop_chains,
             "hop_round": spec.hop_round,
+            "hop_check": spec.hop_check,
+            "hop_iterations": spec.hop_iterations,
             "keep": spec.keep,
             "keep_within": spec.keep_within,
             "workers": spec.workers,

@@ -41,7 +41,8 @@ _SOLVERS: dict[tuple, OCPSolver] = {}
 
 
 def coarse_solver(problem: Problem, torque_bound: tuple[float, ...] | None) -> OCPSolver:
-    """The coarse problem's solver, built once per process."""
+    """The coarse problem's solver, built once per process (the last two problems are kept: the
+    starts' and the hops' of a screening)."""
     from ..tasks import build_ocp, load_robot
     from .steps import ocp_solver
 
@@ -50,7 +51,10 @@ def coarse_solver(problem: Problem, torque_bound: tuple[float, ...] | None) -> O
         task = build_ocp(problem, load_robot(problem))
         if torque_bound is not None:
             task = task.with_torque_bound(np.asarray(torque_bound))
-        _SOLVERS.clear()  # one problem at a time per worker
+        if problem.transcription.scaling == "robot":  # as in this process: by the present bounds
+            task = task.with_robot_scaling()
+        while len(_SOLVERS) >= 2:  # a screening's starts and hops; nothing older
+            del _SOLVERS[next(iter(_SOLVERS))]
         _SOLVERS[key] = ocp_solver(problem, task, label=f"{problem.name} (screening)", codegen=True)
     return _SOLVERS[key]
 

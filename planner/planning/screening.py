@@ -37,7 +37,8 @@ class Screening:
 
     transcription: str
     rows: list[dict] = field(default_factory=list)
-    """Per guess: label, status, success, T [s], cost, iterations, solve time [s]."""
+    """Per guess: label, status, success, T [s], cost, iterations, solve time [s], which solve it
+    ran (``solve``: continuation or objective) and its number of solves (``steps``)."""
     kept: list[str] = field(default_factory=list)
     stopped_early: bool = False
     """The best basin was reached by ``agree`` starts before every guess was screened."""
@@ -116,6 +117,7 @@ def _hop(
     chains: int,
     rounds: int,
     budget: Budget | None,
+    check: int | None = None,
 ) -> None:
     """Monotonic basin hopping (see :func:`screen`): ``chains`` chains, each from the next best
     distinct basin of the starts, sharing ``hops``, in rounds of ``rounds`` hops from one centre;
@@ -123,11 +125,16 @@ def _hop(
     index = 0
     for chain, (cost, solution, label) in enumerate(_distinct(found)[:chains]):
         centre, since = solution.as_guess(label), 0
+        limit = patience if check is None else check
         say(
-            f"basin hopping from cost {cost:.5g} "
-            f"(chain {chain + 1}, {patience} hops in a row without gain) ..."
+            f"basin hopping from cost {cost:.5g} (chain {chain + 1}, "
+            + (
+                f"{patience} hops in a row without gain) ..."
+                if check is None
+                else f"{check} hops to test the agreement) ..."
+            )
         )
-        while index < hops and since < patience:
+        while index < hops and since < limit:
             if budget is not None and not budget.allows(f"basin hopping ({hops - index} hops)"):
                 say(f"  time budget spent: {hops - index} hops not run")
                 return
@@ -147,6 +154,7 @@ def _hop(
                 found.append((result.cost, result, guess.label))
                 if result.cost < cost - 1e-4 * max(1.0, abs(cost)):
                     cost, centre, since, row["improved"] = result.cost, result.as_guess(guess.label), 0, True
+                    limit = patience
                     say(f"  new centre: cost {cost:.5g}, T = {result.T:.5g} s")
                 else:
                     since += 1
@@ -225,6 +233,55 @@ class _Pooled:
         return OCPSolution(self.disc, self.disc.unpack(result.w), result, steps)
 
 
+def _starts(
+    runner: _Serial | _Pooled,
+    guesses: list[Guess],
+    schedule: Schedule,
+    record: Screening,
+    found: list[tuple[float, OCPSolution, str]],
+    say: Callable[[str], None],
+    spec: ScreeningSpec,
+    batch: int,
+    budget: Budget | None,
+) -> bool:
+    """Screen ``guesses`` in batches (see :func:`screen`) until the agreement rule holds; after
+    that only the guesses marked ``info["after_agreement"]`` are screened. The converged starts
+    are added to ``found``; returns whether the starts agreed."""
+    pending = deque(guesses)
+    queued: deque[tuple[Guess, Future]] = deque()
+    agreed = False
+    while pending or queued:
+        if budget is not None and not budget.allows(f"screening of {len(pending) + len(queued)} starts"):
+            say(f"  time budget spent: {len(pending) + len(queued)} starts not screened")
+            break
+        while pending and len(queued) < batch + runner.lookahead:
+            g = pending.popleft()
+            solve = Schedule.single() if g.info.get("solve") == "objective" else schedule
+            queued.append((g, runner.submit(runner.disc.guess(g.state, g.control, g.T), solve)))
+        for _ in range(min(batch, len(queued))):
+            guess, future = queued.popleft()
+            solution = runner.solution(future)
+            record.rows.append(_row(guess.label, solution, say))
+            record.rows[-1].update(solve=guess.info.get("solve", "continuation"), steps=len(solution.steps))
+            if solution.success and not _non_finite(record.rows[-1]):
+                found.append((solution.cost, solution, guess.label))
+        if not agreed and len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
+            agreed = True
+            after = [(g, f) for g, f in queued if g.info.get("after_agreement")]
+            for g, future in queued:  # the starts ahead that the stop rule did not need
+                if not g.info.get("after_agreement"):
+                    future.cancel()
+            dropped = len(queued) - len(after) + sum(not g.info.get("after_agreement") for g in pending)
+            record.stopped_early = dropped > 0
+            queued = deque(after)
+            pending = deque(g for g in pending if g.info.get("after_agreement"))
+            if pending or queued:
+                say(f"  the starts agree; {len(pending) + len(queued)} marked to run after agreement follow")
+    for _, future in queued:  # what the budget left unread
+        future.cancel()
+    return agreed
+
+
 # Longer than 60 lines: the loop of batches with its stop rules (agreement, budget) and the
 # record of every start read best together.
 def screen(
@@ -244,12 +301,17 @@ def screen(
     relative), as guesses marked converged (``info["converged"]``), best first.
 
     ``overrides``: screening settings of the provider (``intervals``, ``agree``, ``min_starts``,
-    ``keep_within``: keep a distinct basin only within this relative cost of the best).
+    ``keep_within``: keep a distinct basin only within this relative cost of the best;
+    ``start_options``: solver options of the starts' solves, under the problem's own;
+    ``max_iterations`` of a start's solves, ``hop_iterations`` of a hop's; ``scaling``: the
+    coarse NLP's variable scaling, ``transcription.scaling``'s choices). A guess runs
+    ``schedule``, or the objective alone where it is marked ``info["solve"] == "objective"``.
     ``executor`` (or ``workers`` > 1: a local pool of that many processes) solves the starts as
     independent tasks, one batch of ``workers`` queued ahead of the batch being read; the
     agreement rule is applied after each batch of results in the order of ``guesses``, so the
     result does not depend on which worker finished first (the queued starts the rule did not
-    need are cancelled, or run out unread). ``budget``: no batch is read once it is spent.
+    need are cancelled, or run out unread). Once it holds, only the guesses marked
+    ``info["after_agreement"]`` are still screened. ``budget``: no batch is read once it is spent.
 
     Basin hopping (``overrides`` ``hops`` > 0 and a ``hop(centre, index)`` perturbation, see
     :func:`planner.guesses.random_paths.hopper`): when the starts did not agree, the best coarse
@@ -257,24 +319,44 @@ def screen(
     from a path that is nearly dynamic, a fraction of a start's cost); a hop that lowers the best
     cost by more than 1e-4 relative becomes the centre of the next ones (monotonic basin hopping).
     Hopping stops after ``hop_patience`` hops in a row without such a gain, after ``hops`` hops, or
-    at the budget. The hops run in rounds of ``hop_round`` from the same centre (in parallel where
-    there are workers), read in order, so the result depends neither on the workers' timing nor
-    on their number. Their solutions join the starts' in the choice of the kept basins."""
+    at the budget. When the starts agreed (and the guesses screened after agreement found nothing
+    better), ``hop_check`` hops test the agreement: without a gain hopping stops after them, with
+    one the chain goes on as above. The hops run in rounds of ``hop_round`` from the same centre
+    (in parallel where there are workers), read in order, so the result depends neither on the
+    workers' timing nor on their number. Their solutions join the starts' in the choice of the
+    kept basins."""
     overrides = dict(overrides or {})
     intervals, keep_within = overrides.pop("intervals", None), overrides.pop("keep_within", math.inf)
     hops, patience = overrides.pop("hops", 0), overrides.pop("hop_patience", 1)
     chains, rounds = overrides.pop("hop_chains", 1), overrides.pop("hop_round", 1)
+    check, hop_iterations = overrides.pop("hop_check", 0), overrides.pop("hop_iterations", None)
+    start_options, scaling = overrides.pop("start_options", {}), overrides.pop("scaling", None)
     spec = problem.initial_guess.screening.model_copy(update=overrides)
     coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
+    if scaling is not None:
+        coarse.transcription.scaling = scaling
+    if coarse.transcription.scaling == "robot":
+        task = task.with_robot_scaling()
+    hop_coarse = coarse
+    if start_options or hop_iterations is not None:  # the hops keep the problem's own options
+        hop_coarse = coarse.model_copy(deep=True)
+        coarse.solver.options = {**start_options, **coarse.solver.options}
+        if hop_iterations is not None:
+            hop_coarse.solver.max_iterations = min(coarse.solver.max_iterations, hop_iterations)
     tr = coarse.transcription
     started = time.perf_counter()
-    record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}")
+    scaled = ", scaled by the robot" if tr.scaling == "robot" else ""
+    record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}{scaled}")
     record.schedule = [dataclasses.asdict(step) for step in schedule.steps]
     with contextlib.ExitStack() as stack:
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
         batch = max(1, workers if executor is not None else 1)
-        runner = _Pooled(coarse, task, executor, batch) if executor is not None else _Serial(coarse, task)
+
+        def runner_of(problem: Problem) -> _Serial | _Pooled:
+            return _Pooled(problem, task, executor, batch) if executor is not None else _Serial(problem, task)
+
+        runner = runner_of(coarse)
         record.workers = batch
         say(
             f"screening {len(guesses)} guesses on {record.transcription}"
@@ -282,29 +364,11 @@ def screen(
             + " ..."
         )
         found: list[tuple[float, OCPSolution, str]] = []
-        queued: deque[Future] = deque()
-        agreed = False
-        for first in range(0, len(guesses), batch):
-            chunk = guesses[first : first + batch]
-            if budget is not None and not budget.allows(f"screening of {len(guesses) - first} starts"):
-                say(f"  time budget spent: {len(guesses) - first} starts not screened")
-                break
-            for g in guesses[first + len(queued) : first + batch + runner.lookahead]:
-                queued.append(runner.submit(runner.disc.guess(g.state, g.control, g.T), schedule))
-            for guess in chunk:
-                solution = runner.solution(queued.popleft())
-                record.rows.append(_row(guess.label, solution, say))
-                if solution.success and not _non_finite(record.rows[-1]):
-                    found.append((solution.cost, solution, guess.label))
-            agreed = len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree
-            if agreed:
-                record.stopped_early = len(record.rows) < len(guesses)
-                break
-        for future in queued:  # the starts ahead that the stop rule did not need
-            future.cancel()
-        if hop is not None and hops > 0 and found and not agreed:
+        agreed = _starts(runner, guesses, schedule, record, found, say, spec, batch, budget)
+        agreed = agreed and _agreeing(found) >= spec.agree  # the guesses screened after it may beat it
+        if hop is not None and hops > 0 and found and (check > 0 or not agreed):
             _hop(
-                runner,
+                runner if hop_coarse is coarse else runner_of(hop_coarse),
                 hop,
                 found,
                 record,
@@ -314,6 +378,7 @@ def screen(
                 chains=chains,
                 rounds=rounds,
                 budget=budget,
+                check=check if agreed else None,
             )
     record.wall_time_s = time.perf_counter() - started
     counts = record.counts

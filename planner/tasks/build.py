@@ -57,6 +57,12 @@ class TaskOCP:
         ocp = dataclasses.replace(self.ocp, u_lower=u_lower, u_upper=u_upper)
         return dataclasses.replace(self, ocp=ocp, u_bounds=(-bound.copy(), bound.copy()))
 
+    def with_robot_scaling(self) -> TaskOCP:
+        """This task with its NLP variables scaled by the robot (``transcription.scaling: robot``,
+        :func:`variable_scales`; the torques by the OCP's present bounds)."""
+        x_scale, u_scale = variable_scales(self.robot, self.x0_guess, self.ocp.u_upper)
+        return dataclasses.replace(self, ocp=dataclasses.replace(self.ocp, x_scale=x_scale, u_scale=u_scale))
+
 
 def build_ocp(problem: Problem, robot: Robot) -> TaskOCP:
     """The OCP of a problem: dynamics, bounds, boundary conditions and costs.
