@@ -172,8 +172,9 @@ horizon: {T: 5.0}
 
 
 def test_the_random_screening_runs_one_default_effort_step():
-    """Each start of the random-path screening is solved as the fixed-horizon minimum-effort solve,
-    one effort step (0.1) and the objective (``random.effort_steps: 1``). The default
+    """Each continuation start of the random-path screening (every other start; the others solve
+    the objective alone) is solved as the fixed-horizon minimum-effort solve, one effort step (0.1)
+    and the objective (``random.effort_steps: 1``); measured when every start ran it: the default
     continuation's second step (0.01) mostly ran into the iteration limit: without it Spong's plan
     takes 9 % fewer iterations (means of 9 runs: 1684 against 1855). With no effort step at all
     the starts were cheaper but fragile: perturbed at rounding level, 3 of 8 seeds of Spong's

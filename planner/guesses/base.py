@@ -43,7 +43,9 @@ class Provided:
     and keep the best distinct ones."""
     screening: dict[str, Any] = field(default_factory=dict)
     """Overrides of ``initial_guess.screening`` for these guesses (``intervals``, ``agree``,
-    ``min_starts``, ``hops``, ``hop_patience``, ``hop_chains``, ``hop_round``)."""
+    ``min_starts``, ``max_iterations``, ``start_options``, ``scaling``, ``hops``, ``hop_patience``,
+    ``hop_chains``, ``hop_round``, ``hop_check``, ``hop_iterations``; see
+    :func:`planner.planning.screening.screen`)."""
     hop: Callable[[Guess, int], Guess] | None = None
     """``hop(centre, index)``: a perturbation of a converged coarse solution, for the screening's
     basin hops (None: no hops)."""
