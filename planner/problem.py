@@ -515,24 +515,24 @@ class RandomPathSpec(StrictModel):
     start_solve: Literal["objective", "continuation", "alternate"] = Field(
         "alternate",
         description=(
-            "each start's coarse solve: the objective alone (one solve: cheap, and enough where the torque is "
-            "strong), the continuation (a fixed-horizon minimum-effort solve, effort_steps effort weights, the "
-            "objective: finds the pumping swing-ups of weak motors), or alternate (the odd starts continue, "
-            "the even ones solve the objective) [-]"
+            "each start's coarse solve: the objective alone (one solve: cheap, and enough where the "
+            "torque is strong), the continuation (a fixed-horizon minimum-effort solve, effort_steps "
+            "effort weights, the objective: finds the pumping swing-ups of weak motors), or alternate "
+            "(the 1st, 3rd, ... start the continuation, the 2nd, 4th, ... the objective alone) [-]"
         ),
     )
     start_options: dict[str, Any] = Field(
         default_factory=lambda: {"mu_strategy": "adaptive"},
         description=(
-            "solver options of the starts' coarse solves, under the problem's own (the hops use the problem's "
-            "alone) [-]"
+            "solver options of the starts' coarse solves, under the problem's own (the hops use the "
+            "problem's alone) [-]"
         ),
     )
     scaling: Literal["robot", "none"] = Field(
         "none",
         description=(
-            "NLP variable scaling of the starts' and hops' coarse solves (see transcription.scaling; the fine "
-            "solves keep the transcription's) [-]"
+            "NLP variable scaling of the starts' and hops' coarse solves (see transcription.scaling; "
+            "the fine solves keep the transcription's) [-]"
         ),
     )
     effort_steps: int = Field(
