@@ -240,8 +240,9 @@ def test_screening_discards_and_counts_starts_that_evaluate_to_nan():
 @pytest.mark.slow
 def test_screening_in_worker_processes_equals_screening_in_this_process():
     """The starts solved by a pool of 2 spawned workers give the same statuses, costs and
-    horizons as in this process (to 1e-9 relative: the same NLP, rebuilt from the problem), and so
-    do the basin hops after them (rounds of ``hop_round`` hops from one centre)."""
+    horizons as in this process (to 1e-9 relative: the same NLP, rebuilt from the problem), also
+    with the coarse NLP scaled by the robot (``random.scaling: robot``), and so do the basin hops
+    after them (rounds of ``hop_round`` hops from one centre)."""
     problem, task = _task()
     guesses = random_guesses(GuessRequest(problem, task))[0][:4]
     schedule = continuation_schedule(problem)
@@ -264,8 +265,6 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     assert len(serial.rows) == first + 1 and len(pooled.rows) == 2 * (first // 2 + 1) < len(more)
     assert [r["label"] for r in pooled.rows] == [g.label for g in more[: len(pooled.rows)]]
     assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows[: first + 1]]
-    # basin hops run in rounds of ``hop_round`` from one centre: the same hops in this process
-    # and in the pool, whatever the number of workers
     # the coarse NLP scaled by the robot: the workers scale it as this process does
     scaled = {**overrides, "scaling": "robot"}
     _, serial = screen(problem, task, guesses[:2], schedule, overrides=scaled)
@@ -274,6 +273,8 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     for a, b in zip(serial.rows, pooled.rows, strict=True):
         assert (b["status"], b["iterations"]) == (a["status"], a["iterations"])
         assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
+    # basin hops run in rounds of ``hop_round`` from one centre: the same hops in this process
+    # and in the pool, whatever the number of workers
     hopping = {**overrides, "agree": 5, "hops": 8, "hop_patience": 8, "hop_round": 2}
     hop = random_paths.hopper(task, problem.initial_guess.random)
     _, serial = screen(problem, task, guesses[:2], schedule, overrides=hopping, hop=hop)
@@ -651,9 +652,8 @@ def test_hops_after_starts_that_agree_test_the_agreement():
     )
     assert record.rows[0]["success"] and record.rows[1]["cost"] == record.rows[0]["cost"]
     gains = [i for i, row in enumerate(record.hops) if row["improved"]]
-    assert gains and gains[0] < 3, [
-        (r["status"], r["cost"]) for r in record.hops
-    ]  # Spong's start 1: a slow basin
+    # Spong's start 1 is a slow basin: the check finds a better one
+    assert gains and gains[0] < 3, [(r["status"], r["cost"]) for r in record.hops]
     assert len(record.hops) == 30 or len(record.hops) - 1 - gains[-1] == 6
     _, quiet = screen(
         problem, task, [start, twin], schedule, overrides={**overrides, "hop_check": 0}, hop=provided.hop
@@ -678,8 +678,9 @@ def test_the_starts_solve_with_their_own_options_and_the_hops_with_the_problems(
     """The starts' coarse solves take ``random.start_options`` (default IPOPT's adaptive barrier:
     from paths far from dynamic, 7 of 21 realaigym_acrobot starts converged against 2 with the
     monotone one) under the problem's own solver options, and ``random.max_iterations`` (200);
-    the hops, which start near a dynamic path and ran 2.5 x longer with it, keep the problem's
-    options, at ``random.hop_iterations`` (150)."""
+    the hops, which start near a dynamic path (with the adaptive barrier too, acrobot_large_strong's
+    screening took 82 s against 30 s), keep the problem's options, at ``random.hop_iterations``
+    (150)."""
     from planner.planning import screening
 
     seen = []
@@ -730,8 +731,8 @@ def test_the_coarse_nlp_scaled_by_the_robot_converges_where_the_raw_one_does_not
     """acrobot_large_strong (2 m, 20 kg links, 588.6 N m): the first 6 random starts, each solved
     for the objective alone on the coarse mesh (200 iterations, IPOPT's adaptive barrier): in raw
     units (torques of hundreds of N m beside angles of 1 rad) none converges, each running to the
-    iteration limit; scaled by the robot (``random.scaling: robot``) 5 of 6 do, in a fifth of the
-    iterations. Not the default: over the zoo and 3 seeds the scaled search reached the best basin
+    iteration limit; scaled by the robot (``random.scaling: robot``) 5 of 6 do, in fewer than half
+    the iterations. Not the default: over the zoo and 3 seeds the scaled search reached the best basin
     less often (31 of 39 plans within 0.5 % against 33), see README."""
     problem = Problem.from_yaml(Path(__file__).parent / "zoo" / "acrobot_large_strong.yaml")
     problem.initial_guess.random.start_solve = "objective"
