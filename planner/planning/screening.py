@@ -266,15 +266,13 @@ def _starts(
             if solution.success and not _non_finite(record.rows[-1]):
                 found.append((solution.cost, solution, guess.label))
         if not agreed and len(record.rows) >= spec.min_starts and _agreeing(found) >= spec.agree:
-            agreed = True
-            after = [(g, f) for g, f in queued if g.info.get("after_agreement")]
+            agreed, before = True, len(pending) + len(queued)
             for g, future in queued:  # the starts ahead that the stop rule did not need
                 if not g.info.get("after_agreement"):
                     future.cancel()
-            dropped = len(queued) - len(after) + sum(not g.info.get("after_agreement") for g in pending)
-            record.stopped_early = dropped > 0
-            queued = deque(after)
+            queued = deque((g, f) for g, f in queued if g.info.get("after_agreement"))
             pending = deque(g for g in pending if g.info.get("after_agreement"))
+            record.stopped_early = len(pending) + len(queued) < before
             if pending or queued:
                 say(f"  the starts agree; {len(pending) + len(queued)} marked to run after agreement follow")
     for _, future in queued:  # what the budget left unread
@@ -337,12 +335,12 @@ def screen(
         coarse.transcription.scaling = scaling
     if coarse.transcription.scaling == "robot":
         task = task.with_robot_scaling()
-    hop_coarse = coarse
-    if start_options or hop_iterations is not None:  # the hops keep the problem's own options
-        hop_coarse = coarse.model_copy(deep=True)
-        coarse.solver.options = {**start_options, **coarse.solver.options}
-        if hop_iterations is not None:
-            hop_coarse.solver.max_iterations = min(coarse.solver.max_iterations, hop_iterations)
+    hop_coarse = coarse.model_copy(deep=True)  # the hops keep the problem's own options
+    coarse.solver.options = {**start_options, **coarse.solver.options}
+    if hop_iterations is not None:
+        hop_coarse.solver.max_iterations = min(coarse.solver.max_iterations, hop_iterations)
+    if hop_coarse.solver == coarse.solver:  # the same NLP solver: built once
+        hop_coarse = coarse
     tr = coarse.transcription
     started = time.perf_counter()
     scaled = ", scaled by the robot" if tr.scaling == "robot" else ""
