@@ -261,6 +261,134 @@ class TaskSpec(StrictModel):
         return self
 
 
+# ---------------------------------------------------------------------------- scene
+def _points(value: list, n: int, what: str) -> list:
+    if len(value) != n:
+        raise ValueError(f"expected {n} coordinates {what} [m], got {len(value)}")
+    return value
+
+
+class CircleSpec(StrictModel):
+    """A disc in the plane of a planar robot (coordinates: see :class:`SceneSpec`)."""
+
+    type: Literal["circle"] = Field(description="obstacle shape [-]")
+    name: str = Field("", description="name used in messages [-]")
+    center: list[Number] = Field(description="centre (a, b) in the robot's plane [m]")
+    radius: Number = Field(gt=0, description="radius [m]")
+
+    _two = field_validator("center")(lambda v: _points(v, 2, "(a, b) in the robot's plane"))
+
+
+class BoxSpec(StrictModel):
+    """A rectangle in the plane of a planar robot."""
+
+    type: Literal["box"] = Field(description="obstacle shape [-]")
+    name: str = Field("", description="name used in messages [-]")
+    center: list[Number] = Field(description="centre (a, b) in the robot's plane [m]")
+    size: list[Annotated[Number, Field(gt=0)]] = Field(description="side lengths along its own axes [m]")
+    angle: Number = Field(0.0, description="rotation of its first side from the plane's a axis [rad]")
+
+    _two = field_validator("center", "size")(lambda v: _points(v, 2, "in the robot's plane"))
+
+
+class PolygonSpec(StrictModel):
+    """A convex polygon in the plane of a planar robot (vertices in either order)."""
+
+    type: Literal["polygon"] = Field(description="obstacle shape [-]")
+    name: str = Field("", description="name used in messages [-]")
+    vertices: list[list[Number]] = Field(description="at least 3 vertices (a, b) of a convex polygon [m]")
+
+    @field_validator("vertices")
+    @classmethod
+    def _convex(cls, value):
+        if len(value) < 3:
+            raise ValueError(f"a polygon needs at least 3 vertices, got {len(value)}")
+        for v in value:
+            _points(v, 2, "per vertex (a, b)")
+        turns = []
+        for i in range(len(value)):
+            (ax, ay), (bx, by), (cx, cy) = value[i - 2], value[i - 1], value[i]
+            turns.append((bx - ax) * (cy - by) - (by - ay) * (cx - bx))
+        if not (all(t > 0 for t in turns) or all(t < 0 for t in turns)):
+            raise ValueError("the vertices must form a convex polygon with no three in a line")
+        return value
+
+
+class SphereSpec(StrictModel):
+    """A ball in the world frame (any robot)."""
+
+    type: Literal["sphere"] = Field(description="obstacle shape [-]")
+    name: str = Field("", description="name used in messages [-]")
+    center: list[Number] = Field(description="centre (x, y, z) in the world frame [m]")
+    radius: Number = Field(gt=0, description="radius [m]")
+
+    _three = field_validator("center")(lambda v: _points(v, 3, "(x, y, z)"))
+
+
+class CuboidSpec(StrictModel):
+    """A box with sides along the world axes (any robot)."""
+
+    type: Literal["cuboid"] = Field(description="obstacle shape [-]")
+    name: str = Field("", description="name used in messages [-]")
+    center: list[Number] = Field(description="centre (x, y, z) in the world frame [m]")
+    size: list[Annotated[Number, Field(gt=0)]] = Field(description="side lengths along x, y, z [m]")
+
+    _three = field_validator("center", "size")(lambda v: _points(v, 3, "along (x, y, z)"))
+
+
+ObstacleSpec = Annotated[
+    CircleSpec | BoxSpec | PolygonSpec | SphereSpec | CuboidSpec, Field(discriminator="type")
+]
+
+
+class LinkGeometrySpec(StrictModel):
+    """How one link is seen by the obstacles: a capsule (a segment with a radius)."""
+
+    radius: Number | None = Field(
+        None, gt=0, description="capsule radius (default: the URDF's collision geometry, else scene.link_radius) [m]"
+    )
+    segment: list[list[Number]] | None = Field(
+        None, description="the capsule's axis, two points (x, y, z) in the link's frame (default: see scene) [m]"
+    )
+    collide: bool = Field(True, description="false: this link is not checked against the obstacles [-]")
+
+    @field_validator("segment")
+    @classmethod
+    def _segment(cls, value):
+        if value is not None:
+            if len(value) != 2:
+                raise ValueError(f"a segment has 2 end points, got {len(value)}")
+            for v in value:
+                _points(v, 3, "per end point (x, y, z)")
+        return value
+
+
+class SceneSpec(StrictModel):
+    """Obstacles, and the links' collision capsules.
+
+    Each moving link is a capsule: its URDF ``<collision>`` cylinder, capsule or sphere where
+    it has one, else the segments from its joint to its child joints and fixed child frames,
+    with radius ``link_radius`` (``links.<name>`` overrides either). ``circle``, ``box`` and
+    ``polygon`` are for planar robots (every joint axis along one world axis): their
+    coordinates (a, b) are the other two world axes in x, y, z order (a robot turning about z:
+    (x, y); about y: (x, z)), and they extend without end along the joint axes. ``sphere`` and
+    ``cuboid`` are in world coordinates, for any robot."""
+
+    obstacles: list[ObstacleSpec] = Field(default_factory=list, description="obstacles [-]")
+    margin: Number = Field(
+        0.01, ge=0, description="clearance required at every collocation point [m]"
+    )
+    link_radius: Number = Field(
+        0.02, gt=0, description="capsule radius of links without collision geometry [m]"
+    )
+    links: dict[str, LinkGeometrySpec] = Field(default_factory=dict, description="per-link geometry by link name")
+
+    def obstacle_label(self, i: int) -> str:
+        """How messages name obstacle i: its field path, type and name."""
+        o = self.obstacles[i]
+        return f"scene.obstacles[{i}] ({o.type}{' ' + repr(o.name) if o.name else ''})"
+
+
 # ---------------------------------------------------------------------------- objective, horizon
 class ObjectiveSpec(StrictModel):
     """Weighted sum w_time T + w_effort int u^2 dt + w_energy int |u v| dt; a bare name means weight 1."""
@@ -638,7 +766,24 @@ class ScreeningSpec(StrictModel):
     min_starts: int = Field(3, ge=1, description="starts screened before the agreement rule may stop [-]")
 
 
-GuessType = Literal["linear", "csv", "simulation", "rewinding", "multistart", "passive_path", "random"]
+class FreePathSpec(StrictModel):
+    """A collision-free path through joint space (a roadmap of random configurations searched for
+    the shortest free path), traversed from rest to rest over the horizon guess at zero torque."""
+
+    samples: int = Field(
+        600, ge=10, description="random configurations per round of the roadmap (x the joint count) [-]"
+    )
+    rounds: int = Field(5, ge=1, description="rounds of samples before the search gives up [-]")
+    neighbours: int = Field(12, ge=2, description="edges tried from each configuration [-]")
+    clearance: Number = Field(
+        2.0, ge=1, description="clearance the path keeps, as a multiple of scene.margin [-]"
+    )
+    seed: int = Field(0, description="random seed [-]")
+
+
+GuessType = Literal[
+    "linear", "csv", "simulation", "rewinding", "multistart", "passive_path", "random", "free_path"
+]
 
 
 class GuessSpec(StrictModel):
@@ -647,8 +792,9 @@ class GuessSpec(StrictModel):
     type: GuessType | Literal["auto"] | list[GuessType] = Field(
         "auto",
         description=(
-            "linear, csv, simulation, rewinding, multistart, passive_path, random, a list of them, or auto "
-            "(minimum time: random; a swing-up of fixed time: rewinding; else linear) [-]"
+            "linear, csv, simulation, rewinding, multistart, passive_path, random, free_path, a list of "
+            "them, or auto (minimum time: random; a swing-up of fixed time: rewinding; else linear, or "
+            "free_path when the scene has obstacles) [-]"
         ),
     )
     path: str | None = Field(
@@ -660,6 +806,7 @@ class GuessSpec(StrictModel):
     passive_path: PassivePathSpec = Field(default_factory=PassivePathSpec)
     screening: ScreeningSpec = Field(default_factory=ScreeningSpec)
     random: RandomPathSpec = Field(default_factory=RandomPathSpec)
+    free_path: FreePathSpec = Field(default_factory=FreePathSpec)
     perturbation: PerturbationSpec | None = Field(
         None, description="rounding-level change of every guess (tests of fragility; default none)"
     )
@@ -922,6 +1069,7 @@ class Problem(StrictModel):
     solver: SolverSpec = Field(default_factory=SolverSpec)
     outputs: OutputSpec = Field(default_factory=OutputSpec)
     verify: VerifySpec = Field(default_factory=VerifySpec, description="closed-loop robustness study [-]")
+    scene: SceneSpec = Field(default_factory=SceneSpec, description="obstacles and the links' capsules [-]")
     references: dict[str, Number] = Field(
         default_factory=dict,
         description="published times to compare the final time with, by name [s] (summary: comparison)",

@@ -24,6 +24,7 @@ from ..tasks.boundary import boundary_entries
 from ..tasks.build import path_bounds
 from ..tasks.entries import StateBound, parse_entries
 from ..trajectory import Trajectory
+from .clearance import clearances
 from .samples import FileSamples, read_samples, samples_of_trajectory
 
 
@@ -133,6 +134,9 @@ class Tolerances:
     """torque [N m], velocity [rad/s] and position [rad] limits at the samples and midpoints."""
     horizon: float = 1e-9
     """t_0 = 0 and the horizon T against the problem's fixed T or [min, max] [s]."""
+    clearance: float = 0.0
+    """depth by which a link capsule enters an obstacle, at the samples and midpoints [m]: none
+    is accepted (the plan keeps ``scene.margin``, 1 cm by default, at its collocation points)."""
 
 
 DEFAULT_TOLERANCES = Tolerances()
@@ -204,7 +208,8 @@ class CheckReport:
         """One line per failing check, naming it and by how much it fails."""
         return [
             f"{i.name}: {i.figure:.3e} {i.unit} > tolerance {i.tolerance:.1e} "
-            f"({i.figure / i.tolerance:.3g}x){' at ' + i.where if i.where else ''}"
+            f"{f'({i.figure / i.tolerance:.3g}x)' if i.tolerance > 0 else '(none accepted)'}"
+            f"{' at ' + i.where if i.where else ''}"
             for i in self.failures
         ]
 
@@ -257,6 +262,9 @@ def check(
     - ``initial state`` / ``final state``: the problem's fixed entries (modulo 2 pi with
       ``wrap: true``) and bounded entries.
     - ``end effector``: the final frame position against ``task.final.end_effector``.
+    - ``clearance``: every link capsule against every obstacle of ``scene``, at samples and
+      midpoints (:mod:`planner.checking.clearance`: Pinocchio's placements, GEOS's distances);
+      its figure is the depth of the deepest entry, its ``where`` the least clearance.
     - ``torque limits``, ``velocity limits``, ``position limits``: at samples and midpoints. A
       velocity at a midpoint has two reconstructions from the file, the cubic spline of v and the
       derivative of the Hermite spline of (q, v); it violates a limit only when both put it
@@ -264,8 +272,8 @@ def check(
       rings past the limit by up to 5e-4 rad/s at 1 ms samples while every sample and the
       plan's own polynomial stay inside: the zoo's RealAIGym Acrobot).
 
-    The problem's path constraints are the velocity and position limits (checked above); the only
-    other one, the power split of an energy objective, binds the OCP's slack controls, which no
+    The problem's path constraints are the velocity and position limits and the clearance
+    (checked above); the only other one, the power split of an energy objective, binds the OCP's slack controls, which no
     trajectory file carries (a note says so).
 
     Args:
@@ -328,6 +336,10 @@ def check(
     lower, upper = path_bounds(problem, robot)
     v_limits = _least_violating(v_all, np.concatenate([s.v, q_spline(mid, 1)]), lower, upper, robot.nq)
     items += _limits(problem, robot, s, t_all, q_all, v_limits, hold, tol.limits)
+    if problem.scene.obstacles:
+        items.append(_clearance(problem, robot, t_all, q_all, tol.clearance))
+    else:
+        notes.append("clearance: the problem has no obstacles")
     if problem.objective.energy > 0:
         notes.append(
             "path constraint 'power' (energy objective) binds the OCP's slack controls: not in a file"
@@ -605,6 +617,17 @@ def _end_effector(problem: Problem, robot: Robot, s: FileSamples, tol: float) ->
             expected = f"{e.value:g}" if e.value is not None else f"in [{e.lower:g}, {e.upper:g}]"
             worst, where = float(err), f"{ee.frame} {axis} = {pi:.9g} m, expected {expected}"
     return CheckItem("end effector", worst, tol, "m", where)
+
+
+def _clearance(problem: Problem, robot: Robot, t, q, tol: float) -> CheckItem:
+    try:
+        values, labels = clearances(problem, robot, q)
+    except RobotError as exc:
+        raise ProblemError(f"{problem.path or 'problem'}: field 'scene.links': {exc}") from None
+    i, j = np.unravel_index(int(np.argmin(values)), values.shape)
+    least = float(values[i, j])
+    where = f"least clearance {least:.4g} m at t = {t[i]:.6g} s, {labels[j]}"
+    return CheckItem("clearance", max(-least, 0.0), tol, "m", where)
 
 
 def _least_violating(

@@ -7,7 +7,7 @@ A new guess type is a new module plus one line in :data:`PROVIDERS`.
 from __future__ import annotations
 
 from ..problem import Problem
-from . import csv, linear, multistart, passive_path, random_paths, rewinding, simulation
+from . import csv, free_path, linear, multistart, passive_path, random_paths, rewinding, simulation
 from .base import GuessRequest, Provided, Provider
 from .linear import linear_guess
 
@@ -19,18 +19,22 @@ PROVIDERS: dict[str, Provider] = {
     "rewinding": Provider(rewinding.provide),
     "multistart": Provider(multistart.provide, after_candidates=True),
     "random": Provider(random_paths.provide),
+    "free_path": Provider(free_path.provide),
 }
 
 
 def guess_types(problem: Problem) -> list[str]:
     """The guess types of a problem: ``initial_guess.type``, or for ``auto`` the task kind's
     default: the global search of random paths when time is optimized (any task kind), the
-    rewinding guess for a swing-up of fixed time, else the straight line."""
+    rewinding guess for a swing-up of fixed time, else the straight line (a collision-free path
+    when the scene has obstacles)."""
     kind = problem.initial_guess.type
     if kind == "auto":
         if problem.objective.time > 0:
             return ["random"]
-        return ["rewinding"] if problem.task.kind == "swing_up" else ["linear"]
+        if problem.task.kind == "swing_up":
+            return ["rewinding"]
+        return ["free_path"] if problem.scene.obstacles else ["linear"]
     return list(kind) if isinstance(kind, list) else [kind]
 
 

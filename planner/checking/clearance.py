@@ -1,0 +1,69 @@
+"""The clearance item of the check: every link capsule against every obstacle, at every sample
+and midway between samples, computed apart from the planner.
+
+The planner's constraint (:mod:`planner.tasks.obstacles`) is CasADi arithmetic on the bridge's
+frame placements; here the capsules are placed by Pinocchio's numeric forward kinematics and the
+planar distances are GEOS's (``shapely``: a segment's distance to a point or a polygon, which is
+zero when they meet, so a capsule whose axis enters an obstacle has clearance at most minus its
+radius). Spheres and cuboids are measured on 201 points along each capsule's axis (the largest
+error, for a sphere, is below spacing^2 / (8 R)); a cuboid's point distance is the Euclidean one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from ..problem import Problem
+from ..robot import Robot
+from ..robots.collision import LinkGeometry, capsule_points_numeric, link_capsules, plane_axes
+
+AXIS_POINTS = 201
+
+
+def _planar_geometry(o):
+    if o.type == "circle":
+        return shapely.Point(o.center), float(o.radius)
+    if o.type == "box":
+        c, (w, h), th = np.asarray(o.center, float), o.size, float(o.angle)
+        R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+        corners = c + (np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2) @ R.T
+        return shapely.Polygon(corners), 0.0
+    return shapely.Polygon(o.vertices), 0.0
+
+
+def _point_distance_3d(points: np.ndarray, o) -> np.ndarray:
+    """Distance of points (..., 3) to a sphere or cuboid obstacle (negative inside)."""
+    c = np.asarray(o.center, dtype=float)
+    if o.type == "sphere":
+        return np.linalg.norm(points - c, axis=-1) - float(o.radius)
+    q = np.abs(points - c) - np.asarray(o.size, dtype=float) / 2
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+    return np.where(np.max(q, axis=-1) > 0, outside, np.max(q, axis=-1))
+
+
+def clearances(problem: Problem, robot: Robot, q: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Signed clearance [m] of every (capsule, obstacle) pair at each configuration (rows of q):
+    (n_configurations, n_pairs), and the pairs' labels ('link / obstacle')."""
+    scene = problem.scene
+    links = {n: LinkGeometry(g.radius, g.segment, g.collide) for n, g in scene.links.items()}
+    capsules, _ = link_capsules(robot, float(scene.link_radius), links)
+    ends = capsule_points_numeric(robot, capsules, q)
+    plane = plane_axes(robot)
+    s = np.linspace(0.0, 1.0, AXIS_POINTS)
+    out = np.empty((len(ends), len(capsules) * len(scene.obstacles)))
+    labels = []
+    for ci, c in enumerate(capsules):
+        a, b = ends[:, ci, 0], ends[:, ci, 1]
+        for oi, o in enumerate(scene.obstacles):
+            col = ci * len(scene.obstacles) + oi
+            labels.append(f"{c.link} / {scene.obstacle_label(oi)}")
+            if o.type in ("circle", "box", "polygon"):
+                i, j = plane
+                shape, inflate = _planar_geometry(o)
+                axes = shapely.linestrings(np.stack([a[:, [i, j]], b[:, [i, j]]], axis=1))
+                out[:, col] = shapely.distance(axes, shape) - inflate - c.radius
+            else:
+                points = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
+                out[:, col] = np.min(_point_distance_3d(points, o), axis=1) - c.radius
+    return out, labels
