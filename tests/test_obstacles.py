@@ -7,8 +7,9 @@ Claims checked, each against a reference that does not share the planner's code:
 - the sphere distance equals a 20001-point sampling of the axis to 1e-6 m, and the cuboid
   distance (spheres along the axis) is positive only where the capsule is clear;
 - capsules come from the URDF's collision geometry, the problem file, or the joints;
-- a plan among two obstacles that the obstacle-free plan hits keeps the margin, verified by the
-  independent check, while the obstacle-free plan fails that check;
+- a plan among obstacles that the obstacle-free plan hits keeps the margin, verified by the
+  independent check, while the obstacle-free plan fails that check (here the three-link arm
+  with a box; the shipped seed-003 scenario in tests/test_swing_up.py);
 - bad input exits 2 with one line; a scene with no free path exits 1 with the reason.
 """
 
@@ -231,20 +232,20 @@ obstacle-free plan (cost 1.869) swings link 3 through the box below."""
 @pytest.mark.parametrize(
     "base, scene, least",
     [
-        (FREE, TWO_CIRCLES, 1e-4),
         (
             PAA_BOX,
             "scene: {obstacles: [{type: box, center: [0.6, 1.85], size: [0.2, 0.2], angle: 0.4}]}",
             1e-3,
         ),
     ],
-    ids=["seed003_two_circles", "paa_box"],
+    ids=["paa_box"],
 )
 def test_a_plan_among_obstacles_keeps_the_margin(base, scene, least):
     """Claim: planned among obstacles that its obstacle-free plan enters, the plan is verified,
     the independent check finds no entry, and the least clearance on 1 ms samples is the margin
     (1 cm) to within ``least`` (the constraint is active; between collocation points it dips
-    below the margin by less: measured 0 and 0.6 mm); the obstacle-free plan, checked against
+    below the margin by less: measured 0.6 mm); the obstacle-free plan (its first solve, not
+    refined), checked against
     the same scene, fails the clearance item by at least its link radius (2 cm: its axis meets
     the obstacle)."""
     p = problem_with(scene, base)
@@ -254,8 +255,10 @@ def test_a_plan_among_obstacles_keeps_the_margin(base, scene, least):
     assert report.ok, report.failure_lines()
     t = result.trajectory.uniform_times(1e-3)
     assert clearances(p, result.robot, result.trajectory.q(t))[0].min() == pytest.approx(0.01, abs=least)
-    free = plan(Problem.from_text(base, ROOT / "problems" / "free.yaml"))
-    assert free.solved, free.reason
+    free = Problem.from_text(base, ROOT / "problems" / "free.yaml")
+    free.transcription.mesh_refinement = None  # where it goes is all this needs
+    free = plan(free)
+    assert free.solution.success, free.reason
     damaged = check(free.trajectory, p, robot=free.robot, simulate=False)
     assert not damaged["clearance"].ok and damaged["clearance"].figure >= 0.02 - 1e-9
 

@@ -140,6 +140,7 @@ PUBLISHED = {
     "seed003_rest_to_rest": {"cost": (9.72, 5e-3)},
     "book_4_4_planar_pa3": {"final_time": (2.363, 5e-4)},
     "seed002_reorientation": {"cost": (0.384, 5e-4)},
+    "seed003_obstacles_min_time": {"final_time": (1.6083, 5e-5)},
 }
 
 
@@ -191,11 +192,39 @@ def book_4_4():
     return planned(problem("book_4_4_planar_pa3"))
 
 
+@pytest.fixture(scope="module")
+def seed003_obstacles():
+    return planned(problem("seed003_obstacles_min_time"))
+
+
+def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
+    """README, obstacles: among its three discs the seed-003 arm needs T* = 1.6083 s, against
+    1.5223 s for the same file without them (whose plan the independent check finds 1.6 cm
+    inside a disc); the plan keeps the 1 cm margin, reached (to 1e-4 m on its 1 ms samples: the
+    constraint is active) and checked independently."""
+    from planner.checking import check
+    from planner.checking.clearance import clearances
+
+    p = problem("seed003_obstacles_min_time")
+    result = seed003_obstacles
+    assert result.solved, result.reason
+    t = result.trajectory.uniform_times(1e-3)
+    assert clearances(p, result.robot, result.trajectory.q(t))[0].min() == pytest.approx(0.01, abs=1e-4)
+    free = p.model_copy(deep=True)
+    free.scene.obstacles = []
+    unobstructed = planned(free)
+    assert unobstructed.solved, unobstructed.reason
+    assert unobstructed.trajectory.duration == pytest.approx(1.5223, abs=5e-5)
+    damaged = check(unobstructed.trajectory, p, robot=unobstructed.robot, simulate=False)
+    assert not damaged["clearance"].ok and damaged["clearance"].figure >= 0.015, damaged["clearance"]
+
+
 FRAGILITY_REFERENCE = {
     "spong_acrobot_min_time": "spong",
     "book_3_2_rewinding_acrobot": "book_3_2",
     "book_3_1_pendubot_swing_up": "book_3_1",
     "book_4_4_planar_pa3": "book_4_4",
+    "seed003_obstacles_min_time": "seed003_obstacles",
 }
 
 
