@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/closed_loop.py
 	$(PY) benchmarks/nmpc.py
 	$(PY) benchmarks/zoo.py
+	$(PY) benchmarks/obstacles.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

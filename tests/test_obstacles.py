@@ -263,6 +263,27 @@ def test_a_plan_among_obstacles_keeps_the_margin(base, scene, least):
     assert not damaged["clearance"].ok and damaged["clearance"].figure >= 0.02 - 1e-9
 
 
+@pytest.mark.slow
+def test_seed003_rest_to_rest_has_a_lower_optimum(tmp_path):
+    """README, results: the shipped seed-003 effort problem (cost 9.72 from its straight-line
+    guess) is a local optimum. Among one disc on the straight line's way, from the free-path
+    guess, it reaches cost 1.297, and the disc is never within 14 cm of the plan (so the plan is
+    feasible without it); started from that plan without the disc, the same cost (1.297, a
+    local optimum of the shipped problem)."""
+    p = problem_with("scene: {obstacles: [{type: circle, center: [-0.354, 0.354], radius: 0.05}]}")
+    among = plan(p)
+    assert among.solved, among.reason
+    assert among.solution.cost == pytest.approx(1.297, abs=5e-4)
+    t = among.trajectory.uniform_times(1e-3)
+    assert clearances(p, among.robot, among.trajectory.q(t))[0].min() > 0.14
+    guess = among.trajectory.to_csv(tmp_path / "guess.csv")
+    again = plan(
+        Problem.from_text(FREE.replace("type: auto", f"type: csv\n  path: {guess}"), tmp_path / "p.yaml")
+    )
+    assert again.solved, again.reason
+    assert again.solution.cost == pytest.approx(1.297, abs=5e-4)
+
+
 def test_constraint_values_at_the_boundary_are_refused():
     """Claim: an obstacle over the start or within the margin of the goal is refused before any
     solve, naming the field, the link, the obstacle and the clearance."""

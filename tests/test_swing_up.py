@@ -216,7 +216,8 @@ def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
     assert unobstructed.solved, unobstructed.reason
     assert unobstructed.trajectory.duration == pytest.approx(1.5223, abs=5e-5)
     damaged = check(unobstructed.trajectory, p, robot=unobstructed.robot, simulate=False)
-    assert not damaged["clearance"].ok and damaged["clearance"].figure >= 0.015, damaged["clearance"]
+    assert not damaged["clearance"].ok, damaged["clearance"]
+    assert damaged["clearance"].figure == pytest.approx(0.016, abs=5e-4), damaged["clearance"]
 
 
 FRAGILITY_REFERENCE = {
