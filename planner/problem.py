@@ -268,22 +268,24 @@ def _points(value: list, n: int, what: str) -> list:
     return value
 
 
-class CircleSpec(StrictModel):
+class _Obstacle(StrictModel):
+    name: str = Field("", description="name used in messages [-]")
+
+
+class CircleSpec(_Obstacle):
     """A disc in the plane of a planar robot (coordinates: see :class:`SceneSpec`)."""
 
     type: Literal["circle"] = Field(description="obstacle shape [-]")
-    name: str = Field("", description="name used in messages [-]")
     center: list[Number] = Field(description="centre (a, b) in the robot's plane [m]")
     radius: Number = Field(gt=0, description="radius [m]")
 
     _two = field_validator("center")(lambda v: _points(v, 2, "(a, b) in the robot's plane"))
 
 
-class BoxSpec(StrictModel):
+class BoxSpec(_Obstacle):
     """A rectangle in the plane of a planar robot."""
 
     type: Literal["box"] = Field(description="obstacle shape [-]")
-    name: str = Field("", description="name used in messages [-]")
     center: list[Number] = Field(description="centre (a, b) in the robot's plane [m]")
     size: list[Annotated[Number, Field(gt=0)]] = Field(description="side lengths along its own axes [m]")
     angle: Number = Field(0.0, description="rotation of its first side from the plane's a axis [rad]")
@@ -291,11 +293,10 @@ class BoxSpec(StrictModel):
     _two = field_validator("center", "size")(lambda v: _points(v, 2, "in the robot's plane"))
 
 
-class PolygonSpec(StrictModel):
+class PolygonSpec(_Obstacle):
     """A convex polygon in the plane of a planar robot (vertices in either order)."""
 
     type: Literal["polygon"] = Field(description="obstacle shape [-]")
-    name: str = Field("", description="name used in messages [-]")
     vertices: list[list[Number]] = Field(description="at least 3 vertices (a, b) of a convex polygon [m]")
 
     @field_validator("vertices")
@@ -314,22 +315,20 @@ class PolygonSpec(StrictModel):
         return value
 
 
-class SphereSpec(StrictModel):
+class SphereSpec(_Obstacle):
     """A ball in the world frame (any robot)."""
 
     type: Literal["sphere"] = Field(description="obstacle shape [-]")
-    name: str = Field("", description="name used in messages [-]")
     center: list[Number] = Field(description="centre (x, y, z) in the world frame [m]")
     radius: Number = Field(gt=0, description="radius [m]")
 
     _three = field_validator("center")(lambda v: _points(v, 3, "(x, y, z)"))
 
 
-class CuboidSpec(StrictModel):
+class CuboidSpec(_Obstacle):
     """A box with sides along the world axes (any robot)."""
 
     type: Literal["cuboid"] = Field(description="obstacle shape [-]")
-    name: str = Field("", description="name used in messages [-]")
     center: list[Number] = Field(description="centre (x, y, z) in the world frame [m]")
     size: list[Annotated[Number, Field(gt=0)]] = Field(description="side lengths along x, y, z [m]")
 

@@ -263,6 +263,57 @@ def test_a_plan_among_obstacles_keeps_the_margin(base, scene, least):
     assert not damaged["clearance"].ok and damaged["clearance"].figure >= 0.02 - 1e-9
 
 
+FURUTA = f"""
+name: furuta_obstacle
+robot: {{name: {ROOT / "tests" / "urdf" / "furuta.urdf"}, gravity: 9.81}}
+task:
+  kind: rest_to_rest
+  initial: {{q: [0, 0]}}
+  final: {{q: [pi/2, 0]}}
+objective: effort
+horizon: {{T: 1.5}}
+"""
+"""A spatial arm, not planar: the arm turns about z by 90 deg with the passive pendulum hanging
+from its end; the obstacle-free plan carries the pendulum's tip through (0.21, 0.21, -0.3)."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "obstacle, above",
+    [
+        ("{type: sphere, center: [0.2121, 0.2121, -0.3], radius: 0.05}", 1e-5),
+        ("{type: cuboid, center: [0.2121, 0.2121, -0.3], size: [0.08, 0.08, 0.08]}", 0.002),
+    ],
+    ids=["sphere", "cuboid"],
+)
+def test_a_spatial_arm_swings_its_passive_link_around_a_3d_obstacle(obstacle, above):
+    """Claim: on a robot that is not planar, a sphere or a cuboid on the way of the hanging
+    passive link is passed with at least the margin (the cuboid's covering spheres keep up to 10 %
+    of the 2 cm capsule radius more: ``above``), verified by the independent check; the
+    obstacle-free plan enters it by more than 5 cm."""
+    p = problem_with(f"scene: {{obstacles: [{obstacle}]}}", FURUTA)
+    result = plan(p)
+    assert result.solved, result.reason
+    report = check(result.trajectory, p, robot=result.robot)
+    assert report.ok, report.failure_lines()
+    t = result.trajectory.uniform_times(1e-3)
+    least = clearances(p, result.robot, result.trajectory.q(t))[0].min()
+    assert 0.01 - 1e-4 <= least <= 0.01 + above
+    free = plan(Problem.from_text(FURUTA, ROOT / "problems" / "furuta.yaml"))
+    assert free.solved, free.reason
+    damaged = check(free.trajectory, p, robot=free.robot, simulate=False)
+    assert damaged["clearance"].figure > 0.05
+
+
+def test_a_planar_obstacle_for_a_spatial_arm_is_refused():
+    """Claim: a circle for the spatial arm is refused naming the obstacle and what to use."""
+    p = problem_with("scene: {obstacles: [{type: circle, center: [0.2, 0.2], radius: 0.05}]}", FURUTA)
+    with pytest.raises(
+        ProblemError, match=r"scene.obstacles\[0\] \(circle\)': a planar obstacle needs a planar robot"
+    ):
+        build_ocp(p, Robot.from_urdf(ROOT / "tests" / "urdf" / "furuta.urdf"))
+
+
 @pytest.mark.slow
 def test_seed003_rest_to_rest_has_a_lower_optimum(tmp_path):
     """README, results: the shipped seed-003 effort problem (cost 9.72 from its straight-line

@@ -273,8 +273,8 @@ def check(
       plan's own polynomial stay inside: the zoo's RealAIGym Acrobot).
 
     The problem's path constraints are the velocity and position limits and the clearance
-    (checked above); the only other one, the power split of an energy objective, binds the OCP's slack controls, which no
-    trajectory file carries (a note says so).
+    (checked above); the only other one, the power split of an energy objective, binds the OCP's
+    slack controls, which no trajectory file carries (a note says so).
 
     Args:
         robot: the problem's robot (default: loaded from the problem).
