@@ -17,11 +17,14 @@ solved with IPOPT (exact Hessian, MUMPS) through ``casadi.nlpsol``:
     x_{k+1} - x_k = h/6 (f_k + 4 f_m + f_{k+1}),  x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1}),
     cost = w_time T + w_effort sum_k h/6 (|u_k|^2 + 4 |u_m|^2 + |u_{k+1}|^2),  h = T/N,
     |u| <= effort_limit at all knots and midpoints, T in [horizon.min, horizon.max],
-    |v| <= the robot's velocity limits where it has any. No joint position limits (the zoo's
+    |v| <= the robot's velocity limits where it has any, c(q) >= lower at every knot and midpoint
+    where the case has a path constraint (the zoo's have none). No joint position limits (the zoo's
     +-pi URDF limits are read as "no limit", see tests/zoo/README.md).
 
 Scales taken from the robot (no tuning per robot): the hanging period
-P = 2 pi sqrt(M11(q0) / (d g1/d q1)(q0)) (the arm swinging rigidly about joint 1), the static
+P = 2 pi sqrt(M11(q0) / (d g1/d q1)(q0)) (the arm swinging rigidly about joint 1; where nothing
+restores the arm, a horizontal one, the rigid bang-bang time 2 sqrt(M11 max|qT - q0| / min u_max)
+instead, as ``benchmarks/obstacles_reference.py`` uses it), the static
 holding torque tau_hold_j = max_q |g_j(q)| on a grid, and the torque ratio
 r = min_j effort_limit_j / tau_hold_j.
 
@@ -96,9 +99,13 @@ SETTINGS = {
 class Case:
     """A zoo problem: robot, boundary states, limits, weights and scales."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, path: Path | None = None):
         self.name = name
-        self.problem = Problem.from_yaml(ZOO / f"{name}.yaml")
+        self.problem = Problem.from_yaml(path or ZOO / f"{name}.yaml")
+        self.path_constraint: ca.Function | None = None
+        """q -> values that must be >= ``path_lower`` at every knot and midpoint (none in the zoo;
+        ``benchmarks/obstacles_reference.py`` sets the obstacles' clearances)."""
+        self.path_lower = 0.0
         self.robot = load_robot(self.problem)
         r = self.robot
         self.nq, self.nx, self.nu = r.nq, r.nx, r.nu
@@ -128,14 +135,19 @@ class Case:
         dq = np.zeros(self.nq)
         dq[0] = eps
         dg = (r.inverse_dynamics_numeric(q0 + dq, z, z)[0] - r.inverse_dynamics_numeric(q0 - dq, z, z)[0]) / (2 * eps)
-        self.period = 2 * math.pi * math.sqrt(M11 / dg)
+        if dg > 0:
+            self.period = 2 * math.pi * math.sqrt(M11 / dg)
+        else:  # nothing restores the arm (a horizontal one): joint 1 moved rigidly, bang-bang
+            move = float(np.max(np.abs(self.xT[: self.nq] - self.x0[: self.nq])))
+            self.period = 2 * math.sqrt(M11 * move / float(np.min(self.u_max)))
         grid = np.linspace(-math.pi, math.pi, 73 if self.nq <= 2 else 37)
         hold = np.zeros(self.nu)
         for q in itertools.product(grid, repeat=self.nq):
             g = r.inverse_dynamics_numeric(np.array(q), z, z)
             hold = np.maximum(hold, np.abs(r.B.T @ g))
         self.hold = hold
-        self.ratio = float(np.min(self.u_max / hold))
+        ratios = np.divide(self.u_max, hold, out=np.full(self.nu, np.inf), where=hold > 0)
+        self.ratio = float(np.min(ratios))
         P = self.period
         self.T0_range = (
             max(self.T_min, 0.3 * P),
@@ -188,6 +200,10 @@ class HermiteSimpson:
         d2 = Xm - (X[:, :N] + X[:, 1:]) / 2 - h / 8 * (Fk - Fk1)
         inv = ca.repmat(1 / xs, 1, N)
         g = ca.vertcat(ca.vec(d1 * inv), ca.vec(d2 * inv))
+        n_eq = g.shape[0]
+        if case.path_constraint is not None:
+            points = ca.horzcat(X[:nq, :], Xm[:nq, :])
+            g = ca.vertcat(g, ca.vec(case.path_constraint.map(2 * N + 1)(points)))
         u2 = ca.sum1(U**2)
         um2 = ca.sum1(Um**2)
         effort = ca.sum2(h / 6 * (u2[:, :N] + 4 * um2 + u2[:, 1:]))
@@ -200,6 +216,9 @@ class HermiteSimpson:
         }
         self.solver = ca.nlpsol("hs", "ipopt", {"x": w, "f": J, "g": g}, opts)
         self.ng = g.shape[0]
+        self.n_eq = n_eq
+        self.lbg = np.r_[np.zeros(n_eq), np.full(self.ng - n_eq, case.path_lower)]
+        self.ubg = np.r_[np.zeros(n_eq), np.full(self.ng - n_eq, np.inf)]
         # bounds
         vmax_s = case.v_max / case.v_scale
         xlo = np.r_[np.full(nq, -np.inf), -vmax_s]
@@ -243,14 +262,16 @@ class HermiteSimpson:
     def solve(self, w0: np.ndarray) -> dict:
         t0 = time.perf_counter()
         try:
-            sol = self.solver(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=0, ubg=0)
+            sol = self.solver(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         except RuntimeError as exc:  # an evaluation error IPOPT could not recover from
             return {"ok": False, "status": f"error: {exc}"[:80], "wall": time.perf_counter() - t0}
         stats = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()
         f = float(sol["f"])
         ok = stats["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and np.isfinite(f)
-        viol = float(np.max(np.abs(np.asarray(sol["g"])))) if self.ng else 0.0
+        gv = np.asarray(sol["g"]).ravel()
+        eq, path = gv[: self.n_eq], gv[self.n_eq :]
+        viol = float(max(np.max(np.abs(eq), initial=0.0), np.max(self.lbg[self.n_eq :] - path, initial=0.0)))
         return {
             "ok": bool(ok and viol < 1e-5),
             "status": stats["return_status"],

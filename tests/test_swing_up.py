@@ -198,7 +198,8 @@ def seed003_obstacles():
 
 
 def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
-    """README, obstacles: among its three discs the seed-003 arm needs T* = 1.6083 s, against
+    """README, obstacles: among its three discs the seed-003 arm needs T* = 1.6083 s (within 0.5 %
+    of the independent brute-force reference, 1.6082 s: at most 1.005 times it), against
     1.5223 s for the same file without them (whose plan the independent check finds 1.6 cm
     inside a disc); the plan keeps the 1 cm margin, reached (to 1e-4 m on its 1 ms samples: the
     constraint is active) and checked independently."""
@@ -208,6 +209,10 @@ def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
     p = problem("seed003_obstacles_min_time")
     result = seed003_obstacles
     assert result.solved, result.reason
+    # the independent multistart (benchmarks/obstacles_reference.py, 100 starts, seed recorded)
+    ref = json.loads((ROOT / "benchmarks" / "obstacles_reference.json").read_text())
+    assert ref["seed"] == 0 and ref["reference"]["starts"] == 100
+    assert result.trajectory.duration <= 1.005 * ref["reference"]["T_star_s"]
     t = result.trajectory.uniform_times(1e-3)
     assert clearances(p, result.robot, result.trajectory.q(t))[0].min() == pytest.approx(0.01, abs=1e-4)
     free = p.model_copy(deep=True)
