@@ -160,8 +160,12 @@ def _study_table(study):
         ("RealAI score", "right"),
     ):
         table.add_column(col, justify=justify)
+    obstacles = any(row["least_clearance"] is not None for row in study.table())
+    if obstacles:
+        table.add_column("least clearance [m]", justify="right")
     for row in study.table():
         su = row["swingup_time"]
+        extra = [f"{row['least_clearance']:.4f}"] if obstacles else []
         table.add_row(
             row["controller"],
             row["case"],
@@ -172,6 +176,7 @@ def _study_table(study):
             f"{row['torque_cost']:.4g}",
             f"{row['torque_smoothness']:.3g}",
             f"{row['realai_score']:.3f}",
+            *extra,
         )
     return table
 

@@ -39,7 +39,8 @@ UPSTREAM: dict[str, set[str]] = {
     "control": BASE | {"robot", "trajectory", "ocp", "codegen"},
     "sim": BASE | {"robot", "trajectory", "control", "_bridge"},
     "metrics": BASE | {"robot", "trajectory", "sim", "control"},
-    "closed_loop": BASE | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods"},
+    "closed_loop": BASE
+    | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking"},
     "robustness": BASE | {"problem", "tasks", "planning", "closed_loop"},
     "plot": BASE,
     "output": BASE | {"plot", "trajectory"},

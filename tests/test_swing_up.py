@@ -225,6 +225,27 @@ def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
     assert damaged["clearance"].figure == pytest.approx(0.016, abs=5e-4), damaged["clearance"]
 
 
+def test_seed003_obstacles_closed_loop_reports_clearance_and_fails_on_collision(seed003_obstacles):
+    """Claim: `planner verify`'s study (TVLQR tracking the plan, nominal plant) reports the least
+    clearance along the closed loop, here positive (the loop passes the discs) with the goal
+    reached; with every disc 2 cm larger in the problem (the same reference and loop), the run
+    reaches the goal as before but enters a disc, and is not a success."""
+    from planner.closed_loop.study import run_study
+
+    p = problem("seed003_obstacles_min_time")
+    result = seed003_obstacles
+    study = run_study(p, result.robot, result.trajectory, controllers=["tvlqr"], case_sets=["nominal"])
+    (row,) = study.table()
+    assert row["success"] and 0 < row["least_clearance"] < 0.02, row
+    grown = p.model_copy(deep=True)
+    for disc in grown.scene.obstacles:
+        disc.radius += 0.02
+    study = run_study(grown, result.robot, result.trajectory, controllers=["tvlqr"], case_sets=["nominal"])
+    (damaged,) = study.table()
+    assert damaged["final_error"] == pytest.approx(row["final_error"], rel=1e-9)
+    assert damaged["least_clearance"] < 0 and not damaged["success"], damaged
+
+
 FRAGILITY_REFERENCE = {
     "spong_acrobot_min_time": "spong",
     "book_3_2_rewinding_acrobot": "book_3_2",

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..angles import wrap
+from ..checking.clearance import clearances
 from ..errors import ProblemError
 from ..metrics import Scores, scores_of
 from ..problem import Problem, VerifySpec
@@ -39,6 +40,9 @@ class Run:
     """Success (RealAIGym) and a final state error below the tolerance."""
     wall_time: float = math.nan
     """Wall-clock time of the closed-loop simulation [s]."""
+    clearance: float | None = None
+    """Least clearance of the links to the problem's obstacles along the run [m] (None: no
+    obstacles); below zero the run collided, and it is not a success."""
 
     def row(self) -> dict:
         s = self.scores
@@ -55,6 +59,7 @@ class Run:
             "torque_smoothness": s.torque_smoothness,
             "energy": s.energy,
             "realai_score": s.realai_score,
+            "least_clearance": self.clearance,
         }
 
 
@@ -118,10 +123,14 @@ def run_study(
         for case in cases:
             result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
             s = scores_of(result, robot, x_goal)
+            clearance = least_clearance(problem, robot, result)
             converged = (
-                result.ok and s.final_error < spec.success_tolerance and (s.success or s.swingup_time is None)
+                result.ok
+                and s.final_error < spec.success_tolerance
+                and (s.success or s.swingup_time is None)
+                and (clearance is None or clearance >= 0.0)
             )
-            runs.append(Run(name, case.name, result, s, bool(converged), wall))
+            runs.append(Run(name, case.name, result, s, bool(converged), wall, clearance))
             if bar is not None:
                 bar.advance(bar.task_ids[0])
     if bar is not None:
@@ -160,6 +169,18 @@ def run_online_study(
                 Run(name, case.name, result, s, bool(result.ok and error < spec.success_tolerance), wall)
             )
     return Study(problem, robot, None, runs)
+
+
+def least_clearance(problem: Problem, robot: Robot, result: SimulationResult) -> float | None:
+    """The least clearance [m] of a closed-loop run's links to the problem's obstacles, at every
+    plant sample (the independent check's distances, :func:`planner.checking.clearance.clearances`,
+    on the nominal robot's geometry); None without obstacles, -inf for a run that diverged."""
+    if not problem.scene.obstacles:
+        return None
+    q = np.asarray(result.x, dtype=float)[:, : robot.nq]
+    if not np.all(np.isfinite(q)):
+        return -math.inf  # a run that diverged
+    return float(clearances(problem, robot, q)[0].min())
 
 
 def _simulate_case(robot: Robot, controller, x0, duration: float, spec: VerifySpec, case: Case):
