@@ -44,8 +44,9 @@ class _Free:
         self.nq = robot.nq
         self.required = float(problem.initial_guess.free_path.clearance) * float(problem.scene.margin)
         reach = float(np.sum(capsule_lengths(robot, scene)))
-        self.step = max(float(problem.scene.margin), 1e-3) / max(reach, 1e-6)
-        """largest joint-space step [rad] along an edge (moves no point by more than the margin)."""
+        self.step = max(float(problem.scene.margin), 1e-3) / (max(reach, 1e-6) * np.sqrt(robot.nq))
+        """largest joint-space step [rad] along an edge: no link point moves by more than the
+        margin (a point moves at most reach x |dq|_1 <= reach x sqrt(nq) x |dq|_2)."""
         self.evaluations = 0
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
