@@ -49,8 +49,8 @@ scene:
     - {type: circle, name: near, center: [-0.33, 0.38], radius: 0.05}
     - {type: circle, name: far, center: [-0.40, 0.15], radius: 0.04}
 """
-"""On the seed-003 arm's way from [0, 0] to [pi/2, 0]: the straight joint-space line and the
-obstacle-free plan (cost 9.72) both pass through them."""
+"""On the seed-003 arm's way from [0, 0] to [pi/2, 0]: the straight joint-space line passes
+through both."""
 
 
 def problem_with(scene: str, base: str = FREE) -> Problem:
@@ -245,9 +245,8 @@ def test_a_plan_among_obstacles_keeps_the_margin(base, scene, least):
     the independent check finds no entry, and the least clearance on 1 ms samples is the margin
     (1 cm) to within ``least`` (the constraint is active; between collocation points it dips
     below the margin by less: measured 0.6 mm); the obstacle-free plan (its first solve, not
-    refined), checked against
-    the same scene, fails the clearance item by at least its link radius (2 cm: its axis meets
-    the obstacle)."""
+    refined), checked against the same scene, fails the clearance item by at least its link
+    radius (2 cm: its axis meets the obstacle)."""
     p = problem_with(scene, base)
     result = plan(p)
     assert result.solved, result.reason

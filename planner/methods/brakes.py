@@ -16,7 +16,9 @@ gravity-free, undamped arm is invariant under a change of time scale (every term
 1/duration), so its departure from the first-order curve does not shrink with speed: it depends
 on the profile's shape alone (tests/test_brakes.py has the figures).
 
-Where several active joints share the motion, the active velocities are the least-norm ones
+One passive joint is released at a time; the other joints follow its row alone, so a robot
+with further passive joints must have them braked (``robot.locked(...)``) or they are moved as
+if actuated. Where several joints share the motion, their velocities are the least-norm ones
 (``numpy.linalg.lstsq``).
 """
 
