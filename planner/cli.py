@@ -111,13 +111,16 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .tasks import build_ocp, load_robot
+    from .tasks.obstacles import scene_of
 
     problem = _load_problem(args.problem)
     robot = load_robot(problem)
-    build_ocp(problem, robot)  # boundary conditions, joints and frames are checked here
+    build_ocp(problem, robot)  # boundary conditions, joints, frames and the scene are checked here
+    scene = scene_of(problem, robot)
+    notes = robot.limit_notes + (scene.notes if scene is not None else [])
     print(
         f"{args.problem}: valid ({problem.name}: {robot.name}, {problem.task.kind}, {problem.transcription.method})"
-        + "".join(f"; {note}" for note in robot.limit_notes)
+        + "".join(f"; {note}" for note in notes)
     )
     return 0
 

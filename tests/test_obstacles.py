@@ -313,6 +313,23 @@ def test_a_planar_obstacle_for_a_spatial_arm_is_refused():
         build_ocp(p, Robot.from_urdf(ROOT / "tests" / "urdf" / "furuta.urdf"))
 
 
+def test_validate_says_when_a_mesh_is_not_read(tmp_path, capsys):
+    """Claim: a link whose URDF collision geometry is a mesh falls back to its joint segments,
+    and `planner validate` says so naming the link."""
+    urdf = (ROOT / "tests" / "urdf" / "furuta.urdf").read_text()
+    urdf = urdf.replace(
+        '<link name="pendulum">',
+        '<link name="pendulum">\n    <collision><geometry><mesh filename="p.stl"/></geometry></collision>',
+    )
+    (tmp_path / "furuta_mesh.urdf").write_text(urdf)
+    scene = "scene: {obstacles: [{type: sphere, center: [0.2121, 0.2121, -0.3], radius: 0.05}]}"
+    path = tmp_path / "mesh.yaml"
+    path.write_text(FURUTA.replace(str(ROOT / "tests" / "urdf" / "furuta.urdf"), "furuta_mesh.urdf") + scene)
+    assert main(["validate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "link 'pendulum': urdf <mesh> collision geometry not read; its joint segments are used" in out
+
+
 @pytest.mark.slow
 def test_seed003_rest_to_rest_has_a_lower_optimum(tmp_path):
     """README, results: the shipped seed-003 effort problem (cost 9.72 from its straight-line
