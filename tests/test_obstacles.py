@@ -42,7 +42,9 @@ from planner.tasks import build_ocp
 from planner.tasks.obstacles import capsule_distance, clearance_function, scene_of
 
 ROOT = Path(__file__).resolve().parents[1]
-FREE = (ROOT / "problems" / "seed003_rest_to_rest.yaml").read_text().replace("type: linear", "type: auto")
+FREE = (ROOT / "problems" / "seed003_rest_to_rest.yaml").read_text().replace("type: random", "type: auto")
+"""The shipped seed-003 effort problem with the default guess (the straight line; with
+obstacles, the free path)."""
 TWO_CIRCLES = """
 scene:
   obstacles:
@@ -332,11 +334,15 @@ def test_validate_says_when_a_mesh_is_not_read(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_seed003_rest_to_rest_has_a_lower_optimum(tmp_path):
-    """README, results: the shipped seed-003 effort problem (cost 9.72 from its straight-line
-    guess) is a local optimum. Among one disc on the straight line's way, from the free-path
-    guess, it reaches cost 1.297, and the disc is never within 14 cm of the plan (so the plan is
-    feasible without it); started from that plan without the disc, the same cost (1.297, a
-    local optimum of the shipped problem)."""
+    """README, results: from the straight-line guess alone, the seed-003 effort problem stops at
+    cost 9.72 (the figure the shipped file had), a local optimum. Among one disc on the straight
+    line's way, from the free-path guess, it reaches cost 1.297, the disc never within 14 cm of
+    the plan; started from that plan without the disc, the same cost 1.297: a lower optimum of
+    the same problem, which the shipped file's random search now finds (tests/test_swing_up.py
+    asserts it)."""
+    line = plan(Problem.from_text(FREE, tmp_path / "line.yaml"))
+    assert line.solved, line.reason
+    assert line.solution.cost == pytest.approx(9.72, abs=5e-3)
     p = problem_with("scene: {obstacles: [{type: circle, center: [-0.354, 0.354], radius: 0.05}]}")
     among = plan(p)
     assert among.solved, among.reason

@@ -137,7 +137,7 @@ PUBLISHED = {
     "spong_acrobot_min_time": {"final_time": (2.74189, 5e-6)},
     "book_3_2_rewinding_acrobot": {"final_time": (0.9526, 5e-5)},
     "book_3_1_pendubot_swing_up": {"final_time": (5.5856, 5e-5)},
-    "seed003_rest_to_rest": {"cost": (9.72, 5e-3)},
+    "seed003_rest_to_rest": {"cost": (1.297, 5e-4)},
     "book_4_4_planar_pa3": {"final_time": (2.363, 5e-4)},
     "seed002_reorientation": {"cost": (0.384, 5e-4)},
     "seed003_obstacles_min_time": {"final_time": (1.6083, 5e-5)},
