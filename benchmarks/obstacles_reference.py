@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from zoo_reference import SETTINGS, Case, reference, write_atomic  # noqa: E402
+from zoo_reference import SETTINGS, Case, reference, summary_line, write_atomic  # noqa: E402
 
 from planner.tasks.obstacles import clearance_function, scene_of  # noqa: E402
 
@@ -46,10 +46,7 @@ def main(argv=None) -> int:
     data["wall_s_this_run"] = time.perf_counter() - t0
     write_atomic(args.out, data)
     if "T_star_s" in entry:
-        print(
-            f"  T*={entry['T_star_s']:.6g} cost={entry['cost']:.6g} N={entry['intervals']} "
-            f"hits={entry['hits_within_0p5pct']}/{args.starts} wall={entry['wall_s']:.1f}s -> {args.out}"
-        )
+        print(f"{summary_line(entry)} -> {args.out}")
     return 0
 
 

@@ -456,6 +456,15 @@ def reference(case: Case, starts: int, seed: int, index: int, log) -> dict:
     }
 
 
+def summary_line(entry: dict) -> str:
+    """One line of a reference's figures (T*, cost, mesh, starts in the best basin, wall)."""
+    return (
+        f"  T*={entry['T_star_s']:.6g} cost={entry['cost']:.6g} N={entry['intervals']} "
+        f"hits={entry['hits_within_0p5pct']}/{entry['starts']} wall={entry['wall_s']:.1f}s "
+        f"sim dev q={entry['validation']['sim_max_dev_q_rad']:.2e}"
+    )
+
+
 def write_atomic(path: Path, data: dict) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -497,12 +506,7 @@ def main(argv=None) -> int:
         data["wall_s_this_run"] = time.perf_counter() - t0
         write_atomic(args.out, data)
         if "T_star_s" in entry:
-            print(
-                f"  T*={entry['T_star_s']:.6g} cost={entry['cost']:.6g} N={entry['intervals']} "
-                f"hits={entry['hits_within_0p5pct']}/{args.starts} wall={entry['wall_s']:.1f}s "
-                f"sim dev q={entry['validation']['sim_max_dev_q_rad']:.2e}",
-                flush=True,
-            )
+            print(summary_line(entry), flush=True)
     print(f"total {time.perf_counter() - t0:.1f}s -> {args.out}")
     return 0
 

@@ -292,6 +292,13 @@ class BoxSpec(_Obstacle):
 
     _two = field_validator("center", "size")(lambda v: _points(v, 2, "in the robot's plane"))
 
+    def polygon(self) -> list[tuple[float, float]]:
+        """Its corners (a, b) [m], counter-clockwise."""
+        (ca_, cb), (w, h), th = self.center, self.size, self.angle
+        c, s = math.cos(th), math.sin(th)
+        local = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
+        return [(ca_ + c * x - s * y, cb + s * x + c * y) for x, y in local]
+
 
 class PolygonSpec(_Obstacle):
     """A convex polygon in the plane of a planar robot (vertices in either order)."""
@@ -313,6 +320,12 @@ class PolygonSpec(_Obstacle):
         if not (all(t > 0 for t in turns) or all(t < 0 for t in turns)):
             raise ValueError("the vertices must form a convex polygon with no three in a line")
         return value
+
+    def polygon(self) -> list[tuple[float, float]]:
+        """Its vertices (a, b) [m], counter-clockwise."""
+        v = [(float(a), float(b)) for a, b in self.vertices]
+        area = sum(a0 * b1 - a1 * b0 for (a0, b0), (a1, b1) in zip(v, v[1:] + v[:1], strict=True))
+        return v if area > 0 else v[::-1]
 
 
 class SphereSpec(_Obstacle):

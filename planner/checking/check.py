@@ -622,8 +622,8 @@ def _end_effector(problem: Problem, robot: Robot, s: FileSamples, tol: float) ->
 def _clearance(problem: Problem, robot: Robot, t, q, tol: float) -> CheckItem:
     try:
         values, labels = clearances(problem, robot, q)
-    except RobotError as exc:
-        raise ProblemError(f"{problem.path or 'problem'}: field 'scene.links': {exc}") from None
+    except ProblemError as exc:
+        raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
     i, j = np.unravel_index(int(np.argmin(values)), values.shape)
     least = float(values[i, j])
     where = f"least clearance {least:.4g} m at t = {t[i]:.6g} s, {labels[j]}"

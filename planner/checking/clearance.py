@@ -2,7 +2,8 @@
 and midway between samples, computed apart from the planner.
 
 The planner's constraint (:mod:`planner.tasks.obstacles`) is CasADi arithmetic on the bridge's
-frame placements; here the capsules are placed by Pinocchio's numeric forward kinematics and the
+frame placements; here the same capsules (:func:`planner.tasks.obstacles.scene_of`: which links,
+their ends and radii, the robot's plane) are placed by Pinocchio's numeric forward kinematics and the
 planar distances are GEOS's (``shapely``: a segment's distance to a point or a polygon, which is
 zero when they meet, so a capsule whose axis enters an obstacle has clearance at most minus its
 radius). Spheres and cuboids are measured on 201 points along each capsule's axis (the largest
@@ -16,7 +17,8 @@ import shapely
 
 from ..problem import Problem
 from ..robot import Robot
-from ..robots.collision import LinkGeometry, capsule_points_numeric, link_capsules, plane_axes
+from ..robots.collision import capsule_points_numeric
+from ..tasks.obstacles import pair_labels, scene_of
 
 AXIS_POINTS = 201
 
@@ -24,12 +26,7 @@ AXIS_POINTS = 201
 def _planar_geometry(o):
     if o.type == "circle":
         return shapely.Point(o.center), float(o.radius)
-    if o.type == "box":
-        c, (w, h), th = np.asarray(o.center, float), o.size, float(o.angle)
-        R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-        corners = c + (np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2) @ R.T
-        return shapely.Polygon(corners), 0.0
-    return shapely.Polygon(o.vertices), 0.0
+    return shapely.Polygon(o.polygon()), 0.0
 
 
 def _point_distance_3d(points: np.ndarray, o) -> np.ndarray:
@@ -44,20 +41,19 @@ def _point_distance_3d(points: np.ndarray, o) -> np.ndarray:
 
 def clearances(problem: Problem, robot: Robot, q: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """Signed clearance [m] of every (capsule, obstacle) pair at each configuration (rows of q):
-    (n_configurations, n_pairs), and the pairs' labels ('link / obstacle')."""
-    scene = problem.scene
-    links = {n: LinkGeometry(g.radius, g.segment, g.collide) for n, g in scene.links.items()}
-    capsules, _ = link_capsules(robot, float(scene.link_radius), links)
+    (n_configurations, n_pairs), and the pairs' labels ('link / obstacle').
+
+    Raises:
+        ProblemError: the scene does not fit the robot (see :func:`planner.tasks.obstacles.scene_of`)."""
+    scene = scene_of(problem, robot)
+    capsules, plane, obstacles = scene.capsules, scene.plane, problem.scene.obstacles
     ends = capsule_points_numeric(robot, capsules, q)
-    plane = plane_axes(robot)
     s = np.linspace(0.0, 1.0, AXIS_POINTS)
-    out = np.empty((len(ends), len(capsules) * len(scene.obstacles)))
-    labels = []
+    out = np.empty((len(ends), len(capsules) * len(obstacles)))
     for ci, c in enumerate(capsules):
         a, b = ends[:, ci, 0], ends[:, ci, 1]
-        for oi, o in enumerate(scene.obstacles):
-            col = ci * len(scene.obstacles) + oi
-            labels.append(f"{c.link} / {scene.obstacle_label(oi)}")
+        for oi, o in enumerate(obstacles):
+            col = ci * len(obstacles) + oi
             if o.type in ("circle", "box", "polygon"):
                 i, j = plane
                 shape, inflate = _planar_geometry(o)
@@ -66,4 +62,4 @@ def clearances(problem: Problem, robot: Robot, q: np.ndarray) -> tuple[np.ndarra
             else:
                 points = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
                 out[:, col] = np.min(_point_distance_3d(points, o), axis=1) - c.radius
-    return out, labels
+    return out, pair_labels(problem, scene)

@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 from ..errors import PlanningError
 from ..ocp.guess import Guess
 from ..tasks import TaskOCP
-from ..tasks.obstacles import capsule_lengths, clearance_function, scene_of
+from ..tasks.obstacles import Scene, capsule_lengths, clearance_function, scene_of
 from .base import GuessRequest, Provided
 from .linear import linear_guess
 
@@ -37,11 +37,9 @@ _CHUNK = 256
 class _Free:
     """Vectorized test of configurations against the obstacles."""
 
-    def __init__(self, request: GuessRequest) -> None:
+    def __init__(self, request: GuessRequest, scene: Scene) -> None:
         problem, robot = request.problem, request.task.robot
-        scene = scene_of(problem, robot)
         self.f = clearance_function(problem, robot, scene).map(_CHUNK)
-        self.nq = robot.nq
         self.required = float(problem.initial_guess.free_path.clearance) * float(problem.scene.margin)
         reach = float(np.sum(capsule_lengths(robot, scene)))
         self.step = max(float(problem.scene.margin), 1e-3) / (max(reach, 1e-6) * np.sqrt(robot.nq))
@@ -69,9 +67,9 @@ class _Free:
         return bool(np.all(self.free(a + s * (b - a))))
 
 
-def free_waypoints(request: GuessRequest) -> np.ndarray:
+def free_waypoints(request: GuessRequest, scene: Scene | None = None) -> np.ndarray:
     """The shortened collision-free path from the initial to the final configuration guess,
-    as waypoints (k, nq) [rad].
+    as waypoints (k, nq) [rad] (``scene``: the problem's, :func:`scene_of`, if at hand).
 
     Raises:
         PlanningError: no free path after ``rounds`` rounds of samples (naming the numbers).
@@ -80,7 +78,7 @@ def free_waypoints(request: GuessRequest) -> np.ndarray:
     task = request.task
     nq = task.robot.nq
     q0, qT = task.x0_guess[:nq], task.xT_guess[:nq]
-    test = _Free(request)
+    test = _Free(request, scene or scene_of(request.problem, task.robot))
     if test.edge_free(q0, qT):
         return np.array([q0, qT])
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
@@ -182,9 +180,10 @@ def path_guess(task: TaskOCP, waypoints: np.ndarray) -> Guess:
 
 def provide(request: GuessRequest) -> Provided:
     """The free path's guess (the straight line where the problem has no obstacles)."""
-    if scene_of(request.problem, request.task.robot) is None:
+    scene = scene_of(request.problem, request.task.robot)
+    if scene is None:
         return Provided([linear_guess(request.task)])
-    waypoints = free_waypoints(request)
+    waypoints = free_waypoints(request, scene)
     if len(waypoints) == 2:
         return Provided([linear_guess(request.task)])
     return Provided([path_guess(request.task, waypoints)])

@@ -20,7 +20,7 @@ from .checks import check_boundary_within_limits, check_final_rest_is_held
 from .end_effector import EndPointTarget, end_effector_constraint, final_configuration_guess
 from .entries import StateBound, bounds_of, guess_point
 from .objective import objective
-from .obstacles import check_boundary_clear, obstacle_constraints
+from .obstacles import check_boundary_clear, clearance_function, obstacle_constraints, scene_of
 from .residual import passive_residual
 from .robot_from_problem import problem_label
 
@@ -135,9 +135,11 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     check_boundary_within_limits(robot, initial, x_lower, x_upper, "initial")
     check_boundary_within_limits(robot, final, x_lower, x_upper, "final")
     check_final_rest_is_held(robot, final, robot.effort_limit)
+    scene = scene_of(problem, robot)
+    clearance = None if scene is None else clearance_function(problem, robot, scene)
     for at, entries in (("initial", initial), ("final", final)):
         fixed = [e.value for e in entries[:nq]]
-        check_boundary_clear(problem, robot, None if None in fixed else np.array(fixed), at)
+        check_boundary_clear(problem, scene, clearance, None if None in fixed else np.array(fixed), at)
     x = ca.SX.sym("x", 2 * nq)
     initial_constraints = wrap_constraints(initial, x, "initial_wrap")
     final_constraints = wrap_constraints(final, x, "final_wrap")
@@ -161,7 +163,7 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         weights=cost.weights,
         initial=initial_constraints,
         final=final_constraints + ee_constraints,
-        path=cost.path + obstacle_constraints(problem, robot, x, cost.u),
+        path=cost.path + obstacle_constraints(problem, clearance, x, cost.u),
         T=T,
         T_bounds=(float(problem.horizon.min), float(problem.horizon.max)),
         T_guess=T_guess,

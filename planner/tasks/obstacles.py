@@ -80,18 +80,6 @@ def point_segment_distance(p, a, b):
     return _norm(p - (a + t * d))
 
 
-def _polygon_vertices(o) -> np.ndarray:
-    """Vertices of a box or polygon obstacle, counter-clockwise (k, 2)."""
-    if o.type == "box":
-        c, (w, h), th = np.asarray(o.center, float), o.size, float(o.angle)
-        R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-        local = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2
-        return c + local @ R.T
-    v = np.asarray(o.vertices, dtype=float)
-    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
-    return v if area > 0 else v[::-1]
-
-
 def segment_polygon_distance(a, b, vertices: np.ndarray):
     """Signed distance from the segment [a, b] to a convex polygon (counter-clockwise vertices):
     the exact distance when they are apart, minus the separating-axis depth when they overlap."""
@@ -138,7 +126,7 @@ def capsule_distance(a, b, radius: float, length: float, obstacle, plane):
         a2, b2 = ca.vertcat(a[i], a[j]), ca.vertcat(b[i], b[j])
         if obstacle.type == "circle":
             return point_segment_distance(ca.DM(obstacle.center), a2, b2) - radius - obstacle.radius
-        return segment_polygon_distance(a2, b2, _polygon_vertices(obstacle)) - radius
+        return segment_polygon_distance(a2, b2, np.array(obstacle.polygon())) - radius
     if obstacle.type == "sphere":
         return point_segment_distance(ca.DM(obstacle.center), a, b) - radius - obstacle.radius
     n, r = cuboid_samples(length, radius)
@@ -177,25 +165,27 @@ def pair_labels(problem: Problem, scene: Scene) -> list[str]:
     ]
 
 
-def obstacle_constraints(problem: Problem, robot: Robot, x: ca.SX, u: ca.SX) -> list[Constraint]:
-    """The path constraint clearance >= scene.margin (none without obstacles)."""
-    scene = scene_of(problem, robot)
-    if scene is None:
+def obstacle_constraints(
+    problem: Problem, clearance: ca.Function | None, x: ca.SX, u: ca.SX
+) -> list[Constraint]:
+    """The path constraint clearance >= scene.margin (none without obstacles: ``clearance``
+    None), ``clearance`` the scene's :func:`clearance_function`."""
+    if clearance is None:
         return []
-    f = clearance_function(problem, robot, scene)
-    g = f(x[: robot.nq])
+    g = clearance(x[: clearance.size1_in(0)])
     return [
         Constraint(ca.Function("clearance", [x, u], [g]), float(problem.scene.margin), np.inf, "clearance")
     ]
 
 
-def check_boundary_clear(problem: Problem, robot: Robot, q: np.ndarray | None, at: str) -> None:
+def check_boundary_clear(
+    problem: Problem, scene: Scene | None, clearance: ca.Function | None, q: np.ndarray | None, at: str
+) -> None:
     """Raise when a fixed boundary configuration (``at``: 'initial', 'final') is within
     ``scene.margin`` of an obstacle (the OCP could not hold its constraint there)."""
-    scene = scene_of(problem, robot)
-    if scene is None or q is None:
+    if scene is None or clearance is None or q is None:
         return
-    values = np.asarray(clearance_function(problem, robot, scene)(q)).ravel()
+    values = np.asarray(clearance(q)).ravel()
     worst = int(np.argmin(values))
     margin = float(problem.scene.margin)
     if values[worst] < margin:
