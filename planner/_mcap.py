@@ -33,6 +33,8 @@ TORQUE_SCHEMA = {
         "effort": {"type": "array", "items": {"type": "number"}, "description": "tau, every joint [N m]"},
         "actuated": {"type": "array", "items": {"type": "string"}},
         "u": {"type": "array", "items": {"type": "number"}, "description": "actuator torques [N m]"},
+        "brakes": {"type": "array", "items": {"type": "string"}},
+        "brake": {"type": "array", "items": {"type": "number"}, "description": "brake torques [N m]"},
     },
 }
 
@@ -65,6 +67,9 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
                 "actuated": trajectory.actuated,
                 "u": s.u[i].tolist(),
             }
+            if trajectory.brakes:
+                torque["brakes"] = trajectory.brakes
+                torque["brake"] = s.brake[i].tolist()
             writer.add_message(
                 joint_channel, log_time=stamp, publish_time=stamp, sequence=i, data=json.dumps(joint).encode()
             )
@@ -84,7 +89,7 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
 
 def read(path: Path) -> dict:
     """The samples of a file written by :func:`write`: joint and actuated names, and the arrays
-    t, q, v, a, u, tau (one row per message)."""
+    t, q, v, a, u, tau (one row per message), and the braked joints and their brake torques."""
     if not path.is_file():
         raise InputError(f"MCAP file '{path}' does not exist")
     joints: list[dict] = []
@@ -96,6 +101,7 @@ def read(path: Path) -> dict:
     if len(joints) < 2 or len(torques) != len(joints):
         raise InputError(f"MCAP file '{path}': expected matching /joint_states and /torques messages")
     actuated = torques[0]["actuated"]
+    brakes = torques[0].get("brakes", [])
     return {
         "joint_names": joints[0]["name"],
         "actuated": actuated,
@@ -105,6 +111,8 @@ def read(path: Path) -> dict:
         "a": np.array([m["acceleration"] for m in joints]),
         "u": np.array([m["u"] for m in torques]).reshape(len(torques), len(actuated)),
         "tau": np.array([m["effort"] for m in torques]),
+        "brakes": brakes,
+        "brake": np.array([m.get("brake", []) for m in torques]).reshape(len(torques), len(brakes)),
     }
 
 

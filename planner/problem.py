@@ -116,6 +116,13 @@ class JointOptions(StrictModel):
         None, gt=0, description="tanh sharpness of the Coulomb friction [s/rad]"
     )
     armature: Number | None = Field(None, ge=0, description="rotor inertia reflected to the joint [kg m^2]")
+    brake_torque: Number | None = Field(
+        None,
+        gt=0,
+        description="a brake on a passive joint: the largest torque it holds or dissipates [N m] (the "
+        "planner chooses the brake torque tau_b with |tau_b| <= brake_torque and tau_b v <= 0; in "
+        "all_joints: every passive joint)",
+    )
     effort_limit: Literal["none"] | LimitNumber | None = Field(
         None,
         description="actuator torque limit |u| <= effort_limit [N m] (default: the URDF's <limit effort>; "
@@ -253,12 +260,32 @@ class TaskSpec(StrictModel):
     )
     initial: StateSpec = Field(description="state at t = 0 (q required; v defaults to rest)")
     final: FinalSpec = Field(default_factory=FinalSpec, description="state at t = T (v defaults to rest)")
+    modes: dict[str, list[Literal["A", "P"]]] | None = Field(
+        None,
+        description="brake modes by braked joint, one per phase (A: brake on, the joint held at rest; P: "
+        "released); every list has one entry per phase, phases of free duration; a braked joint not named "
+        "keeps its brake torque free (default: no phases, the planner chooses the brake torques) [-]",
+    )
 
     @model_validator(mode="after")
     def _initial_q(self):
         if self.initial.q is None:
             raise ValueError("task.initial.q is required [rad]")
         return self
+
+    @field_validator("modes")
+    @classmethod
+    def _phases(cls, value):
+        if value is None:
+            return value
+        if not value:
+            raise ValueError("give the modes of at least one braked joint, or leave modes out")
+        lengths = {joint: len(modes) for joint, modes in value.items()}
+        if min(lengths.values()) == 0:
+            raise ValueError("every joint's modes need at least one phase (A or P)")
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"every joint needs one mode per phase; got {lengths} modes")
+        return value
 
 
 # ---------------------------------------------------------------------------- scene
@@ -880,6 +907,11 @@ class VerificationSpec(StrictModel):
     )
     bounds: Number = Field(
         1e-6, gt=0, description="largest bound or boundary-condition violation accepted [SI]"
+    )
+    brake_power: Number = Field(
+        1e-6,
+        gt=0,
+        description="largest power a brake may put into its joint, tau_b v, on the dense samples [W]",
     )
 
 

@@ -43,6 +43,8 @@ class Samples:
     a: np.ndarray
     tau: np.ndarray
     u: np.ndarray
+    brake: np.ndarray | None = None
+    """Brake torques [N m] of the braked joints (None: the trajectory has no brakes)."""
 
 
 class Trajectory:
@@ -58,6 +60,9 @@ class Trajectory:
             verification samples each interval between knots densely.
         tau_samples: for trajectories read from files, (times, tau) to interpolate linearly
             instead of computing B u + tau_passive.
+        brakes, brake: the braked joints and their brake torques [N m] (a piecewise polynomial,
+            or any function of a time array returning one row per time and one column per
+            braked joint), which tau includes: tau = B u + S tau_b + tau_passive.
     """
 
     def __init__(
@@ -71,6 +76,8 @@ class Trajectory:
         passive_torque: PassiveTorque | None = None,
         knots: np.ndarray | None = None,
         tau_samples: tuple[np.ndarray, np.ndarray] | None = None,
+        brakes: Sequence[str] = (),
+        brake: PPoly | Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         self.state_pp = state
         self.control_pp = control
@@ -82,6 +89,11 @@ class Trajectory:
         self._passive = passive_torque
         self.knots = np.asarray(state.x if knots is None else knots, dtype=float)
         self._tau_samples = tau_samples
+        self.brakes = list(brakes)
+        if self.brakes and brake is None:
+            raise InputError(f"trajectory: brake torques are missing for the braked joints {self.brakes}")
+        self.brake_pp = brake if self.brakes else None
+        self._brake_v = [self.joint_names.index(j) for j in self.brakes]
         self._state_at: _Horner | None = None
         self._u_at: _Horner | None = None
 
@@ -101,10 +113,12 @@ class Trajectory:
         tau: np.ndarray | None = None,
         passive_torque: PassiveTorque | None = None,
         control_hold: bool = False,
+        brakes: Sequence[str] = (),
+        brake: np.ndarray | None = None,
     ) -> Trajectory:
         """A trajectory through samples: q and v are cubic Hermite splines through (q, v) and
-        (v, a), so the samples are reproduced exactly; u is piecewise linear (or held with
-        ``control_hold``), tau piecewise linear if given."""
+        (v, a), so the samples are reproduced exactly; u (and the brake torques of ``brakes``)
+        piecewise linear (or held with ``control_hold``), tau piecewise linear if given."""
         t = np.asarray(t, dtype=float)
         if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
             raise InputError("trajectory samples: times must be strictly increasing, at least 2 samples")
@@ -112,6 +126,10 @@ class Trajectory:
         u = u.reshape(len(t), -1)
         state = hermite_pp(t, np.hstack([q, v]), np.hstack([v, a]))
         control = piecewise_constant(t, u) if control_hold else linear_pp(t, u)
+        brake_pp = None
+        if brakes:
+            b = np.asarray(brake, dtype=float).reshape(len(t), len(brakes))
+            brake_pp = piecewise_constant(t, b) if control_hold else linear_pp(t, b)
         tau_samples = None if tau is None else (t, np.asarray(tau, dtype=float))
         return cls(
             state,
@@ -121,6 +139,8 @@ class Trajectory:
             B=B,
             passive_torque=passive_torque,
             tau_samples=tau_samples,
+            brakes=brakes,
+            brake=brake_pp,
         )
 
     @classmethod
@@ -154,9 +174,18 @@ class Trajectory:
         )
 
     @classmethod
-    def of_robot_pp(cls, robot, state: PPoly, control: PPoly, knots: np.ndarray | None = None) -> Trajectory:
+    def of_robot_pp(
+        cls,
+        robot,
+        state: PPoly,
+        control: PPoly,
+        knots: np.ndarray | None = None,
+        *,
+        brakes: Sequence[str] = (),
+        brake: PPoly | Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> Trajectory:
         """A trajectory of the robot from polynomials held exactly as a transcription represents
-        them (state x = [q; v], control u), with its passive forces."""
+        them (state x = [q; v], control u, brake torques of ``brakes``), with its passive forces."""
         return cls(
             state,
             control,
@@ -165,6 +194,8 @@ class Trajectory:
             B=robot.B,
             passive_torque=robot.passive_torque_numeric,
             knots=knots,
+            brakes=brakes,
+            brake=brake,
         )
 
     # ---------------------------------------------------------------- evaluation
@@ -225,13 +256,22 @@ class Trajectory:
         """Actuator torques [N m] (actuated joints) at times t."""
         return np.atleast_2d(self.control_pp(np.clip(t, self.t0, self.tf)))
 
+    def brake(self, t) -> np.ndarray:
+        """Brake torques [N m] of the braked joints (:attr:`brakes`) at times t (rows)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if self.brake_pp is None:
+            return np.zeros((len(t), 0))
+        return np.atleast_2d(self.brake_pp(np.clip(t, self.t0, self.tf))).reshape(len(t), len(self.brakes))
+
     def tau(self, t) -> np.ndarray:
-        """Joint torques [N m], all joints: B u + tau_passive(q, v)."""
+        """Joint torques [N m], all joints: B u + S tau_b + tau_passive(q, v)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if self._tau_samples is not None:
             ts, taus = self._tau_samples
             return np.column_stack([np.interp(t, ts, taus[:, j]) for j in range(self.nv)])
         tau = self.u(t) @ self.B.T
+        if self.brakes:
+            tau[:, self._brake_v] += self.brake(t)
         if self._passive is not None:
             x = self.state(t)
             tau = tau + np.array([self._passive(xi[: self.nv], xi[self.nv :]) for xi in x])
@@ -240,7 +280,10 @@ class Trajectory:
     def sample(self, t) -> Samples:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         x = self.state(t)
-        return Samples(t=t, q=x[:, : self.nv], v=x[:, self.nv :], a=self.a(t), tau=self.tau(t), u=self.u(t))
+        brake = self.brake(t) if self.brakes else None
+        return Samples(
+            t=t, q=x[:, : self.nv], v=x[:, self.nv :], a=self.a(t), tau=self.tau(t), u=self.u(t), brake=brake
+        )
 
     def uniform_times(self, dt: float) -> np.ndarray:
         """t0, t0 + dt, ..., and tf (the final time always included) [s]."""
@@ -260,15 +303,17 @@ class Trajectory:
 
     # ---------------------------------------------------------------- files
     def to_csv(self, path: str | Path, times: np.ndarray | None = None) -> Path:
-        """Write ``t, q_<j>, v_<j>, a_<j>, tau_<j>`` (every joint) and ``u_<j>`` (actuated)
-        columns, SI units, full double precision, atomically."""
+        """Write ``t, q_<j>, v_<j>, a_<j>, tau_<j>`` (every joint), ``u_<j>`` (actuated) and
+        ``brake_<j>`` (braked joints) columns, SI units, full double precision, atomically."""
         s = self.sample(self.knots if times is None else times)
         header = (
             ["t"]
             + [f"{p}_{j}" for p in ("q", "v", "a", "tau") for j in self.joint_names]
             + [f"u_{j}" for j in self.actuated]
+            + [f"brake_{j}" for j in self.brakes]
         )
-        rows = np.column_stack([s.t, s.q, s.v, s.a, s.tau, s.u])
+        brake = s.brake if s.brake is not None else np.zeros((len(s.t), 0))
+        rows = np.column_stack([s.t, s.q, s.v, s.a, s.tau, s.u, brake])
         buffer = io.StringIO()
         buffer.write(",".join(header) + "\n")
         for row in rows:
@@ -296,7 +341,9 @@ class Trajectory:
         col = {name: i for i, name in enumerate(header)}
         joints = [h[2:] for h in header if h.startswith("q_")]
         actuated = [h[2:] for h in header if h.startswith("u_")]
+        brakes = [h[6:] for h in header if h.startswith("brake_")]
         missing = [f"{p}_{j}" for p in ("v", "a", "tau") for j in joints if f"{p}_{j}" not in col]
+        missing += [f"brake_{j} (not a q_ column)" for j in brakes if j not in joints]
         if not joints or missing:
             raise InputError(f"trajectory file '{path}': missing columns {missing or ['q_<joint>']}")
 
@@ -313,6 +360,8 @@ class Trajectory:
             joint_names=joints,
             actuated=actuated,
             B=selection_matrix(joints, actuated) if B is None else B,
+            brakes=brakes,
+            brake=cols("brake", brakes),
         )
 
     def to_mcap(
@@ -341,6 +390,8 @@ class Trajectory:
             joint_names=d["joint_names"],
             actuated=d["actuated"],
             B=selection_matrix(d["joint_names"], d["actuated"]),
+            brakes=d["brakes"],
+            brake=d["brake"],
         )
 
 
@@ -357,6 +408,10 @@ class Verification:
     samples: int
     passive_tolerance: float
     bound_tolerance: float
+    max_brake_power: float = 0.0
+    """max over dense samples and braked joints of tau_b v [W]: a brake that drives its joint
+    (tau_b v > 0) is not a brake (0 where there is none)."""
+    brake_power_tolerance: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -364,6 +419,7 @@ class Verification:
             self.max_passive_residual <= self.passive_tolerance
             and self.max_bound_violation <= self.bound_tolerance
             and self.max_boundary_error <= self.bound_tolerance
+            and self.max_brake_power <= self.brake_power_tolerance
         )
 
 
@@ -377,6 +433,8 @@ def verify(
     boundary: Sequence[tuple[float, int, float]] = (),
     passive_tolerance: float = 1e-6,
     bound_tolerance: float = 1e-6,
+    brake_limits: Sequence[float] | None = None,
+    brake_power_tolerance: float = 1e-6,
 ) -> Verification:
     """Resample densely (``per_interval`` points per interval) and check the trajectory with the
     robot's numeric Pinocchio model, independently of the CasADi functions that planned it.
@@ -386,6 +444,8 @@ def verify(
         u_bounds: (lower, upper) actuator torques [N m]; default the robot's effort limits.
         x_bounds: (lower, upper) on x = [q; v].
         boundary: fixed state entries as (time, state index, value).
+        brake_limits: the brake torque limits [N m] of the trajectory's braked joints (its
+            ``brakes``); |tau_b| beyond them is a bound violation, tau_b v > 0 a brake power [W].
     """
     times = trajectory.dense_times(per_interval)
     s = trajectory.sample(times)
@@ -401,6 +461,14 @@ def verify(
     if x_bounds is not None:
         x = np.hstack([s.q, s.v])
         violation = max(violation, float(np.max(np.maximum(x - x_bounds[1], x_bounds[0] - x), initial=0.0)))
+    power = 0.0
+    if trajectory.brakes:
+        if brake_limits is None or len(brake_limits) != len(trajectory.brakes):
+            raise InputError(f"verify: give the brake limits of the braked joints {trajectory.brakes} [N m]")
+        excess = np.abs(s.brake) - np.asarray(brake_limits, dtype=float)
+        violation = max(violation, float(np.max(excess, initial=0.0)))
+        v_b = s.v[:, [trajectory.joint_names.index(j) for j in trajectory.brakes]]
+        power = max(0.0, float(np.max(s.brake * v_b)))
     boundary_error = 0.0
     for t, index, value in boundary:
         boundary_error = max(boundary_error, abs(float(trajectory.state(t)[0, index]) - value))
@@ -411,6 +479,8 @@ def verify(
         samples=len(times),
         passive_tolerance=passive_tolerance,
         bound_tolerance=bound_tolerance,
+        max_brake_power=power,
+        brake_power_tolerance=brake_power_tolerance,
     )
 
 

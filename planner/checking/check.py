@@ -8,6 +8,7 @@ re-simulation), and the boundary values and limits come straight from the proble
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from ..problem import Problem
 from ..robot import Robot
 from ..tasks import load_robot
 from ..tasks.boundary import boundary_entries
+from ..tasks.brakes import Brakes, brakes_of
 from ..tasks.build import path_bounds
 from ..tasks.entries import StateBound, parse_entries
 from ..trajectory import Trajectory
@@ -137,6 +139,9 @@ class Tolerances:
     clearance: float = 0.0
     """depth by which a link capsule enters an obstacle, at the samples and midpoints [m]: none
     is accepted (the plan keeps ``scene.margin``, 1 cm by default, at its collocation points)."""
+    brake_power: float = 1e-6
+    """the largest power a brake puts into its joint, tau_b v at the samples [W]: a brake only
+    resists motion (the plan holds tau_b v <= 0 at its collocation points)."""
 
 
 DEFAULT_TOLERANCES = Tolerances()
@@ -295,12 +300,19 @@ def check(
     except RobotError as exc:
         raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
     joints, actuated = list(robot.joint_names), list(robot.actuated)
+    try:
+        brakes = brakes_of(problem, robot)
+    except ProblemError as exc:
+        raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
+    braked = [] if brakes is None else brakes.joints
     if isinstance(trajectory, Trajectory):
-        s = samples_of_trajectory(
-            trajectory, trajectory.uniform_times(float(problem.outputs.sample_period)), joints, actuated
-        )
+        times = trajectory.uniform_times(float(problem.outputs.sample_period))
+        s = samples_of_trajectory(trajectory, times, joints, actuated, braked)
     else:
-        s = read_samples(trajectory, joints, actuated, column_map)
+        s = read_samples(trajectory, joints, actuated, column_map, braked)
+    # the brake torques act as inputs of their joints: B u + S tau_b
+    B = robot.B if brakes is None else np.hstack([robot.B, brakes.selection(robot.nv)])
+    inputs = s.u if brakes is None else np.hstack([s.u, s.brake])
     tol = tolerances
     items: list[CheckItem] = []
     notes: list[str] = []
@@ -316,11 +328,15 @@ def check(
         scale = max(
             1.0, float(np.max(robot.effort_limit[np.isfinite(robot.effort_limit)], initial=0.0)) / 10.0
         )
-        items.append(_passive_residual(robot, t_all, q_all, v_all, a_all, tol.passive_residual * scale))
+        tolerance = tol.passive_residual * scale
+        if brakes is None:
+            items.append(_passive_residual(robot, t_all, q_all, v_all, a_all, tolerance))
+        else:
+            items.append(_braked_residual(robot, brakes, s, q_spline, tolerance))
     else:
         notes.append("passive residual: the robot has no passive joint")
     if simulate:
-        simulated, more = _simulation(robot, s, hold, tol)
+        simulated, more = _simulation(robot, dataclasses.replace(s, u=inputs), hold, tol, B)
         items += simulated
         notes += more
     else:
@@ -336,6 +352,8 @@ def check(
     lower, upper = path_bounds(problem, robot)
     v_limits = _least_violating(v_all, np.concatenate([s.v, q_spline(mid, 1)]), lower, upper, robot.nq)
     items += _limits(problem, robot, s, t_all, q_all, v_limits, hold, tol.limits)
+    if brakes is not None:
+        items += _brake_items(brakes, s, tol)
     if problem.scene.obstacles:
         items.append(_clearance(problem, robot, t_all, q_all, tol.clearance))
     else:
@@ -380,12 +398,66 @@ def _kinematics(s: FileSamples, v_spline: CubicSpline, tol: Tolerances) -> Check
     return CheckItem("kinematics", float(drift[i, j]), limit, "rad", where)
 
 
-def _passive_residual(robot: Robot, t, q, v, a, tol: float) -> CheckItem:
+def _brake_items(brakes: Brakes, s: FileSamples, tol: Tolerances) -> list[CheckItem]:
+    """``brake limits``: |tau_b| <= brake_torque; ``brake power``: tau_b v <= 0 (at the samples)."""
+    labels = [f"brake_{j}" for j in brakes.joints]
+    lo, hi = -brakes.limits, brakes.limits
+    limits = _violation("brake limits", s.t, s.brake, lo, hi, labels, "N m", tol.limits)
+    v = s.v[:, brakes.v_index]
+    power = s.brake * v
+    i, j = np.unravel_index(int(np.argmax(power)), power.shape)
+    worst = max(float(power[i, j]), 0.0)
+    where = f"t = {s.t[i]:.6g} s, {labels[j]} = {s.brake[i, j]:.6g} N m at v = {v[i, j]:.6g} rad/s"
+    power_item = CheckItem("brake power", worst, tol.brake_power, "W", where if worst > 0 else "dissipative")
+    return [limits, power_item]
+
+
+def _braked_residual(
+    robot: Robot, brakes: Brakes, s: FileSamples, q_spline: CubicHermiteSpline, tol: float
+) -> CheckItem:
+    """The passive residual with brake torques: ``pin.rnea(q, v, a)`` minus the passive forces
+    minus the brake torques of the file.
+
+    A brake torque that jumps by more than the tolerance between two samples puts a kink into
+    the passive joint's velocity, and one cubic spline of the sampled v across it rings: its
+    derivative is off by a fraction of the jump over there (measured 0.81 N m on a 2 N m jump at
+    1 ms samples), and unlike an actuator's jump, a brake's is not balanced on the passive row.
+    So the velocity is splined piecewise, split at those sample intervals, and the residual is
+    taken at the samples and at the midpoints of all other intervals (q from the Hermite spline,
+    the brake torques linear between samples); a lone sample between two such jumps has no
+    spline of its own and is left out."""
+    jump = np.max(np.abs(np.diff(s.brake, axis=0)), axis=1) > tol
+    ends = np.r_[np.flatnonzero(jump) + 1, len(s.t)]
+    starts = np.r_[0, ends[:-1]]
+    t_parts, v_parts, a_parts, b_parts = [], [], [], []
+    for a, b in zip(starts, ends, strict=True):
+        t = s.t[a:b]
+        mids = 0.5 * (t[:-1] + t[1:])
+        points = np.concatenate([t, mids])
+        if b - a < 2:  # one sample between two jumps: no derivative of its own to check
+            continue
+        spline = CubicSpline(t, s.v[a:b], axis=0)
+        v, acc = spline(points), spline(points, 1)
+        t_parts.append(points)
+        v_parts.append(v)
+        a_parts.append(acc)
+        b_parts.append(np.vstack([s.brake[a:b], 0.5 * (s.brake[a : b - 1] + s.brake[a + 1 : b])]))
+    if not t_parts:
+        return CheckItem("passive residual", np.inf, tol, "N m", "a brake jump in every sample interval")
+    t_all = np.concatenate(t_parts)
+    extra = np.vstack(b_parts) @ brakes.selection(robot.nv).T
+    q_all = q_spline(t_all)
+    return _passive_residual(robot, t_all, q_all, np.vstack(v_parts), np.vstack(a_parts), tol, extra)
+
+
+def _passive_residual(robot: Robot, t, q, v, a, tol: float, extra: np.ndarray | None = None) -> CheckItem:
     data = robot.model.createData()
     passive = robot.passive_v
     worst, where = 0.0, ""
-    for ti, qi, vi, ai in zip(t, q, v, a, strict=True):
+    for i, (ti, qi, vi, ai) in enumerate(zip(t, q, v, a, strict=True)):
         r = pin.rnea(robot.model, data, qi, vi, ai) - robot.passive_torque_numeric(qi, vi)
+        if extra is not None:
+            r = r - extra[i]
         r = np.abs(r[passive])
         k = int(np.argmax(r))
         if r[k] > worst:
@@ -438,6 +510,7 @@ def _resimulate(
     runs: list[tuple[np.ndarray, np.ndarray]],
     adverse: dict[int, int] | None = None,
     shift: np.ndarray | None = None,
+    B: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """States at the samples of open-loop re-simulations, one per ``(u, restarts)`` of ``runs``:
     the torque samples ``u`` (linear between samples, or held), restarted from the file's state at
@@ -460,7 +533,7 @@ def _resimulate(
     for r, (_, marks) in enumerate(runs):
         restart[r, marks] = True
     us = np.stack([u for u, _ in runs])  # (run, sample, actuated)
-    B, model = np.asarray(robot.B, dtype=float), robot.model
+    B, model = np.asarray(robot.B if B is None else B, dtype=float), robot.model
     data = model.createData()
     x = np.tile(x_file[0], m)
     sim[:, 0] = x_file[0]
@@ -499,8 +572,10 @@ def _resimulate(
 
 
 def _simulation(
-    robot: Robot, s: FileSamples, hold: str, tol: Tolerances
+    robot: Robot, s: FileSamples, hold: str, tol: Tolerances, B: np.ndarray | None = None
 ) -> tuple[list[CheckItem], list[str]]:
+    """The re-simulation items; ``s.u`` are the inputs of ``B`` (default: the robot's actuators;
+    with brakes, their torques after the actuators')."""
     n = robot.nv
     x_file = np.hstack([s.q, s.v])
     scale = np.r_[np.full(n, 1.0 + np.max(np.abs(s.q))), np.full(n, 1.0 + np.max(np.abs(s.v)))]
@@ -510,7 +585,7 @@ def _simulation(
     sets = [_restarts(s, np.inf, 0.0), _restarts(s, window, 0.0), _restarts(s, window, 0.5 * window)]
     runs = [(u, marks) for marks in sets for u in (s.u, delayed)]
     runs[1] = (s.u, sets[0])  # over the horizon: the adverse half-sample shifts
-    sims = _resimulate(robot, s, hold, runs, adverse={1: 0}, shift=delayed - s.u)
+    sims = _resimulate(robot, s, hold, runs, adverse={1: 0}, shift=delayed - s.u, B=B)
 
     def relative(a: np.ndarray, b: np.ndarray, failed: float = np.inf) -> np.ndarray:
         # after a failed integration (NaN rows) a deviation is inf and a sensitivity 0, so that

@@ -37,6 +37,8 @@ class FileSamples:
     u: np.ndarray
     """Actuated joints' inputs, in the robot's ``actuated`` order."""
     source: str
+    brake: np.ndarray | None = None
+    """Brake torques of the braked joints (``brake_<joint>`` columns), in the order asked for."""
 
 
 def parse_column_map(text: str | None) -> dict[str, str]:
@@ -75,9 +77,14 @@ def _canonical(key: str, joints: list[str]) -> str:
 
 
 def read_samples(
-    path: str | Path, joints: list[str], actuated: list[str], column_map: dict[str, str] | None = None
+    path: str | Path,
+    joints: list[str],
+    actuated: list[str],
+    column_map: dict[str, str] | None = None,
+    brakes: list[str] | None = None,
 ) -> FileSamples:
-    """Read t, q, v (every joint) and u (actuated joints) from a CSV with a header row.
+    """Read t, q, v (every joint), u (actuated joints) and the brake torques of ``brakes``
+    (``brake_<joint>``) from a CSV with a header row.
 
     Raises:
         InputError: a missing file or column, a non-numeric or non-finite value, fewer than 2
@@ -93,7 +100,14 @@ def read_samples(
         raise InputError(f"trajectory file '{path}' is empty")
     header = [h.strip() for h in rows[0]]
     col = {name: i for i, name in enumerate(header)}
-    wanted = ["t"] + [f"q_{j}" for j in joints] + [f"v_{j}" for j in joints] + [f"u_{j}" for j in actuated]
+    brakes = list(brakes or [])
+    wanted = (
+        ["t"]
+        + [f"q_{j}" for j in joints]
+        + [f"v_{j}" for j in joints]
+        + [f"u_{j}" for j in actuated]
+        + [f"brake_{j}" for j in brakes]
+    )
     index = {}
     for name in wanted:
         file_name = mapping.get(name, name)
@@ -134,17 +148,26 @@ def read_samples(
             f"trajectory file '{path}': row {r}, column '{header[index['t']]}': times must increase, "
             f"got {t[bad[0] + 1]!r} after {t[bad[0]]!r}"
         )
-    n = len(joints)
+    n, m = len(joints), 1 + 2 * len(joints) + len(actuated)
     return FileSamples(
-        t=t, q=data[:, 1 : 1 + n], v=data[:, 1 + n : 1 + 2 * n], u=data[:, 1 + 2 * n :], source=str(path)
+        t=t,
+        q=data[:, 1 : 1 + n],
+        v=data[:, 1 + n : 1 + 2 * n],
+        u=data[:, 1 + 2 * n : m],
+        source=str(path),
+        brake=data[:, m:],
     )
 
 
 def samples_of_trajectory(
-    trajectory, times: np.ndarray, joints: list[str], actuated: list[str]
+    trajectory, times: np.ndarray, joints: list[str], actuated: list[str], brakes: list[str] | None = None
 ) -> FileSamples:
     """The samples of a :class:`~planner.trajectory.Trajectory` at ``times`` (what its CSV
     would hold), in the robot's joint order."""
+    if list(trajectory.brakes) != list(brakes or []):
+        raise InputError(
+            f"trajectory: braked joints {trajectory.brakes} do not match the problem's {list(brakes or [])}"
+        )
     if list(trajectory.joint_names) != list(joints) or list(trajectory.actuated) != list(actuated):
         raise InputError(
             f"trajectory: joints {trajectory.joint_names} (actuated {trajectory.actuated}) do not match "
@@ -153,5 +176,10 @@ def samples_of_trajectory(
     x = trajectory.state(times)
     n = len(joints)
     return FileSamples(
-        t=np.asarray(times, float), q=x[:, :n], v=x[:, n:], u=trajectory.u(times), source="trajectory"
+        t=np.asarray(times, float),
+        q=x[:, :n],
+        v=x[:, n:],
+        u=trajectory.u(times),
+        source="trajectory",
+        brake=trajectory.brake(times),
     )

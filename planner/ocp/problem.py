@@ -5,7 +5,9 @@
                 x_lo <= x(t) <= x_hi,  u_lo <= u(t) <= u_hi,  g_lo <= g(x, u) <= g_hi,
                 x0_lo <= x(0) <= x0_hi,  b0_lo <= b0(x(0)) <= b0_hi,
                 xT_lo <= x(T) <= xT_hi,  bT_lo <= bT(x(T)) <= bT_hi,
-                T fixed, or T_lo <= T <= T_hi.
+                T fixed, or T_lo <= T <= T_hi,
+                and, with phases p = 0, 1, ... in turn, each of free duration starting at t_p:
+                u_lo,p <= u(t) <= u_hi,p on the phase, x0_lo,p <= x(t_p) <= x0_hi,p.
 
 The weights w_T, w_i are NLP parameters, so a continuation in the weights reuses one solver.
 Everything is a CasADi function or a NumPy array: the OCP knows nothing of robots or tasks.
@@ -36,6 +38,18 @@ class Constraint:
     @property
     def size(self) -> int:
         return int(self.function.size1_out(0))
+
+
+@dataclass
+class PhaseBounds:
+    """Bounds of one phase of an OCP, on top of its path bounds (+-inf: none): on the state where
+    the phase starts, and on the controls throughout."""
+
+    x0_lower: np.ndarray
+    x0_upper: np.ndarray
+    u_lower: np.ndarray
+    u_upper: np.ndarray
+    name: str = ""
 
 
 @dataclass
@@ -75,6 +89,11 @@ class OCP:
     """Typical magnitude of each control (nu), as ``x_scale``."""
     T_scale: float | None = None
     """Typical horizon [s], as ``x_scale`` (the interval lengths of optimized meshes: T_scale / N)."""
+    phases: list[PhaseBounds] = field(default_factory=list)
+    """A sequence of phases, each with its own bounds and a free duration (empty: one phase
+    with the path bounds alone). Every mesh of the OCP is then split into as many runs of
+    intervals (``Transcription.build``'s ``length_groups``), each phase's bounds on the first
+    node of its run and on its controls."""
 
     def __post_init__(self) -> None:
         for name in ("x_lower", "x_upper", "x0_lower", "x0_upper", "xT_lower", "xT_upper"):
@@ -95,6 +114,11 @@ class OCP:
                 setattr(self, name, value)
         if self.T_scale is not None and not (np.isfinite(self.T_scale) and self.T_scale > 0):
             raise ValueError(f"OCP.T_scale must be finite and positive, got {self.T_scale}")
+        for phase in self.phases:
+            for name in ("x0_lower", "x0_upper", "u_lower", "u_upper"):
+                n = self.nx if name.startswith("x") else self.nu
+                value = np.broadcast_to(np.asarray(getattr(phase, name), dtype=float), (n,)).copy()
+                setattr(phase, name, value)
 
     @property
     def scaled(self) -> bool:

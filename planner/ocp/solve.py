@@ -319,6 +319,9 @@ class OCPSolver:
         until the tolerances hold (or the limits are reached). Each interval with error e is
         split into ceil((e / tolerance)^(1/order)) pieces (at most 8 per round).
 
+        An OCP with :attr:`~planner.ocp.problem.OCP.phases` keeps them: its intervals are split
+        within their phases, and ``align_switches`` does not apply.
+
         ``align_switches``: first re-solve the solution's mesh as phases of free duration, one per
         run of intervals where the controls keep their saturation pattern (:func:`switch_phases`),
         so that each switch of a bang-bang control falls on an interval boundary instead of
@@ -336,8 +339,11 @@ class OCPSolver:
         everywhere."""
         order = order or getattr(self.transcription, "degree", 3)
         steps = list(solution.steps)
-        groups = switch_phases(solution, self.ocp.u_lower, self.ocp.u_upper) if align_switches else None
-        if groups is not None:
+        if self.ocp.phases:  # the OCP's own phases, kept as they are
+            groups = solution.disc.groups
+        else:
+            groups = switch_phases(solution, self.ocp.u_lower, self.ocp.u_upper) if align_switches else None
+        if groups is not None and not self.ocp.phases:
             aligned = self.solve(
                 solution.as_guess("phases"), np.diff(solution.breaks), warm=True, groups=groups
             )

@@ -68,6 +68,28 @@ def _pp_from_nodes(breaks: np.ndarray, nodes: np.ndarray, values: np.ndarray) ->
     return PPoly(c, breaks)
 
 
+def phase_groups(N: int, phases: int) -> np.ndarray:
+    """Per interval of a mesh of N, its phase: ``phases`` runs of (nearly) equal length."""
+    if N < phases:
+        raise ValueError(f"{phases} phases need at least as many intervals, got {N}")
+    return np.repeat(np.arange(phases), np.diff(np.round(np.linspace(0, N, phases + 1)).astype(int)))
+
+
+def _phase_bounds(ocp: OCP, index: dict, groups: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> None:
+    """Intersect the bounds of w with each interval's phase bounds (its controls) and with each
+    phase's start bounds (the first node of its run)."""
+    groups = np.asarray(groups, dtype=int)
+    for k, p in enumerate(groups):
+        phase = ocp.phases[p]
+        idx = index["U"][:, k]
+        lbw[idx] = np.maximum(lbw[idx], phase.u_lower)
+        ubw[idx] = np.minimum(ubw[idx], phase.u_upper)
+        if k == 0 or groups[k - 1] != p:
+            idx = index["X"][:, k]
+            lbw[idx] = np.maximum(lbw[idx], phase.x0_lower)
+            ubw[idx] = np.minimum(ubw[idx], phase.x0_upper)
+
+
 # ------------------------------------------------------------------------- discretized NLP
 @dataclass
 class Discretization:
@@ -90,6 +112,8 @@ class Discretization:
     cost_terms: ca.MX
     block: IntervalBlock | None = None
     """The NLP as one interval function over the mesh (:mod:`planner.ocp.derivatives`)."""
+    groups: np.ndarray | None = None
+    """Per interval, its phase (``Transcription.build``'s ``length_groups``), or None."""
 
     @property
     def N(self) -> int:
@@ -211,6 +235,12 @@ class Transcription(ABC):
         """
         fractions = np.asarray(fractions, dtype=float)
         fractions = fractions / fractions.sum()
+        if ocp.phases and length_groups is None:
+            length_groups = phase_groups(len(fractions), len(ocp.phases))
+        if ocp.phases and int(np.max(length_groups)) + 1 != len(ocp.phases):
+            raise ValueError(
+                f"length_groups name {int(np.max(length_groups)) + 1} phases; the OCP has {len(ocp.phases)}"
+            )
         if length_groups is not None:
             length_groups = np.asarray(length_groups, dtype=np.int64)
             if length_groups.shape != fractions.shape:
@@ -322,6 +352,8 @@ class Transcription(ABC):
             lbw[index["H"]], ubw[index["H"]] = lo, hi
         elif ocp.free_time:
             lbw[index["T"]], ubw[index["T"]] = ocp.T_bounds
+        if ocp.phases:
+            _phase_bounds(ocp, index, length_groups, lbw, ubw)
 
         return Discretization(
             method=self,
@@ -339,6 +371,7 @@ class Transcription(ABC):
             index=index,
             cost_terms=cost_terms,
             block=block,
+            groups=None if length_groups is None else np.asarray(length_groups, dtype=np.int64),
         )
 
     @staticmethod

@@ -134,7 +134,16 @@ def make_trajectory(task: TaskOCP, solution: OCPSolution) -> Trajectory:
     """The robot trajectory of an OCP solution (slack controls dropped)."""
     breaks = solution.breaks
     control = piecewise_constant(breaks, solution.controls[:, : task.nu])
-    return Trajectory.of_robot_pp(task.robot, solution.state_pp(), control, breaks)
+    state = solution.state_pp()
+    if task.brakes is None:
+        return Trajectory.of_robot_pp(task.robot, state, control, breaks)
+    controls, torque = piecewise_constant(breaks, solution.controls), task.brake_torque
+
+    def brake(t: np.ndarray) -> np.ndarray:  # tau_b + lambda(x(t), u(t)): a hold follows the motion
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.asarray(torque.map(len(t))(state(t).T, controls(t).T)).T
+
+    return Trajectory.of_robot_pp(task.robot, state, control, breaks, brakes=task.brakes.joints, brake=brake)
 
 
 def verify_plan(problem: Problem, task: TaskOCP, trajectory: Trajectory, T: float) -> Verification:
@@ -149,6 +158,8 @@ def verify_plan(problem: Problem, task: TaskOCP, trajectory: Trajectory, T: floa
         boundary=task.boundary_times(T),
         passive_tolerance=residual_tolerance(task, spec.passive_residual),
         bound_tolerance=spec.bounds,
+        brake_limits=None if task.brakes is None else task.brakes.limits,
+        brake_power_tolerance=spec.brake_power,
     )
 
 

@@ -16,6 +16,14 @@ from ..ocp import OCP
 from ..problem import Problem
 from ..robot import Robot
 from .boundary import BoundaryValue, boundary_entries, fixed_values, wrap_constraints
+from .brakes import (
+    Brakes,
+    brake_constraints,
+    brake_torque_function,
+    braked_dynamics,
+    brakes_of,
+    mode_phases,
+)
 from .checks import check_boundary_within_limits, check_final_rest_is_held
 from .end_effector import EndPointTarget, end_effector_constraint, final_configuration_guess
 from .entries import StateBound, bounds_of, guess_point
@@ -32,7 +40,7 @@ class TaskOCP:
     ocp: OCP
     robot: Robot
     nu: int
-    """Robot inputs (the first nu OCP controls; the rest are slack variables)."""
+    """Robot inputs (the first nu OCP controls; then the brakes' controls, then slack variables)."""
     initial: list[StateBound]
     final: list[StateBound]
     x0_guess: np.ndarray
@@ -45,6 +53,10 @@ class TaskOCP:
     """Fixed, non-wrapped entries (what verification checks at the ends)."""
     end_effector: EndPointTarget | None = None
     """Final end-effector target, when the task gives fixed (x, y)."""
+    brakes: Brakes | None = None
+    """Braked passive joints: their controls (tau_b, then the holds h) follow the robot's inputs."""
+    brake_torque: ca.Function | None = None
+    """(x, u) -> the brake torques [N m] (:func:`~planner.tasks.brakes.brake_torque_function`)."""
 
     def boundary_times(self, T: float) -> list[tuple[float, int, float]]:
         """The fixed entries as (time [s], state index, value) on a horizon [0, T]."""
@@ -144,9 +156,20 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     initial_constraints = wrap_constraints(initial, x, "initial_wrap")
     final_constraints = wrap_constraints(final, x, "final_wrap")
     ee_constraints, ee_target = end_effector_constraint(problem, robot, x)
-    cost = objective(problem, robot, x)
-    u_lower, u_upper = cost.control_bounds(-robot.effort_limit, robot.effort_limit.copy())
-    dynamics = ca.Function("f", [x, cost.u], [robot.dynamics(x, cost.u[:nu])], ["x", "u"], ["xdot"])
+    brakes = brakes_of(problem, robot)
+    nb = 0 if brakes is None else brakes.count
+    cost = objective(problem, robot, x, extra=2 * nb)
+    hold = 1.0 if problem.task.modes else 0.0  # the holds of A phases; none when searched
+    limits = brakes.limits if nb else np.zeros(0)
+    u_lower, u_upper = cost.control_bounds(
+        -robot.effort_limit,
+        robot.effort_limit.copy(),
+        (np.r_[-limits, np.zeros(nb)], np.r_[limits, np.full(nb, hold)]),
+    )
+    xdot = robot.dynamics(x, cost.u[:nu]) if brakes is None else braked_dynamics(robot, brakes, x, cost.u)
+    dynamics = ca.Function("f", [x, cost.u], [xdot], ["x", "u"], ["xdot"])
+    brake_path = [] if brakes is None else brake_constraints(robot, brakes, x, cost.u)
+    brake_torque = None if brakes is None else brake_torque_function(robot, brakes, x, cost.u)
     T, T_guess = horizon_of(problem)
     (x0_lower, x0_upper), (xT_lower, xT_upper) = bounds_of(initial), bounds_of(final)
     ocp = OCP(
@@ -163,13 +186,17 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         weights=cost.weights,
         initial=initial_constraints,
         final=final_constraints + ee_constraints,
-        path=cost.path + obstacle_constraints(problem, clearance, x, cost.u),
+        path=cost.path + brake_path + obstacle_constraints(problem, clearance, x, cost.u),
         T=T,
         T_bounds=(float(problem.horizon.min), float(problem.horizon.max)),
         T_guess=T_guess,
-        residual=passive_residual(robot, x, cost.u),
+        residual=passive_residual(robot, x, cost.u, brakes, brake_torque),
         state_names=[f"q_{n}" for n in names] + [f"v_{n}" for n in names],
-        control_names=[f"u_{n}" for n in robot.actuated] + [f"slack{i}" for i in range(2 * cost.slack)],
+        control_names=[f"u_{n}" for n in robot.actuated]
+        + [f"brake_{n}" for n in (brakes.joints if brakes is not None else [])]
+        + [f"hold_{n}" for n in (brakes.joints if brakes is not None else [])]
+        + [f"slack{i}" for i in range(2 * cost.slack)],
+        phases=mode_phases(problem, robot, brakes, 2 * nq, cost.u.numel()),
     )
     x0_guess, xT_guess = guess_point(initial), guess_point(final)
     if problem.transcription.scaling == "robot":
@@ -189,4 +216,6 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         x_bounds=(x_lower, x_upper),
         boundary=fixed_values(initial, final),
         end_effector=ee_target,
+        brakes=brakes,
+        brake_torque=brake_torque,
     )
