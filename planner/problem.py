@@ -820,8 +820,27 @@ class FreePathSpec(StrictModel):
     seed: int = Field(0, description="random seed [-]")
 
 
+class APChainSpec(StrictModel):
+    """Seed 003's chain of A and P segments (:mod:`planner.methods.ap_chain`)."""
+
+    step: Number = Field(5.0, gt=0, le=45, description="lattice step of the search [deg]")
+    switch_cost: Number = Field(0.5, ge=0, description="cost of a brake event, as joint-space length [rad]")
+    max_expansions: int = Field(200_000, ge=100, description="search states expanded before it gives up [-]")
+    clearance: Number = Field(
+        2.0, ge=1, description="clearance the chain keeps, as a multiple of scene.margin [-]"
+    )
+
+
 GuessType = Literal[
-    "linear", "csv", "simulation", "rewinding", "multistart", "passive_path", "random", "free_path"
+    "linear",
+    "csv",
+    "simulation",
+    "rewinding",
+    "multistart",
+    "passive_path",
+    "random",
+    "free_path",
+    "ap_chain",
 ]
 
 
@@ -831,9 +850,10 @@ class GuessSpec(StrictModel):
     type: GuessType | Literal["auto"] | list[GuessType] = Field(
         "auto",
         description=(
-            "linear, csv, simulation, rewinding, multistart, passive_path, random, free_path, a list of "
-            "them, or auto (minimum time: random; a swing-up of fixed time: rewinding; else linear, or "
-            "free_path when the scene has obstacles) [-]"
+            "linear, csv, simulation, rewinding, multistart, passive_path, random, free_path, ap_chain "
+            "(seed 003's A/P chain: phases of brake modes; the modes of task.modes where given), a list "
+            "of them, or auto (task.modes given: ap_chain; minimum time: random; a swing-up of fixed "
+            "time: rewinding; else linear, or free_path when the scene has obstacles) [-]"
         ),
     )
     path: str | None = Field(
@@ -846,6 +866,7 @@ class GuessSpec(StrictModel):
     screening: ScreeningSpec = Field(default_factory=ScreeningSpec)
     random: RandomPathSpec = Field(default_factory=RandomPathSpec)
     free_path: FreePathSpec = Field(default_factory=FreePathSpec)
+    ap_chain: APChainSpec = Field(default_factory=APChainSpec)
     perturbation: PerturbationSpec | None = Field(
         None, description="rounding-level change of every guess (tests of fragility; default none)"
     )
@@ -911,7 +932,8 @@ class VerificationSpec(StrictModel):
     brake_power: Number = Field(
         1e-6,
         gt=0,
-        description="largest power a brake may put into its joint, tau_b v, on the dense samples [W]",
+        description="largest power a brake may put into its joint, tau_b v on the dense samples, relative to "
+        "its peak power brake_torque x max|v| [-]",
     )
 
 

@@ -535,6 +535,27 @@ class Robot:
             )
         return self._dynamics
 
+    def braked_accelerations(self, x, u, brake_v: Sequence[int], tau_b, hold):
+        """(ddq, brake torques) with brakes on the velocity coordinates ``brake_v``: each brake
+        adds its torque tau_b and, by the fraction ``hold`` in [0, 1], lambda, the torque that
+        locks its joint: (H W H + I - H) lambda = -H ddq_free[brake_v], W = S^T M^-1 S,
+        H = diag(hold), so that a held joint (hold 1) does not accelerate and a free one (hold 0)
+        gets no lock torque. The brake torques are tau_b + lambda [N m]. CasADi (SX) in and out."""
+        nq, nb = self.nq, len(brake_v)
+        q, v = x[:nq], x[nq:]
+        S = np.zeros((self.nv, nb))
+        S[list(brake_v), np.arange(nb)] = 1.0
+        S = ca.DM(S)
+        tau = ca.mtimes(ca.DM(self.B), u) + self.passive_torque(q, v) + ca.mtimes(S, tau_b)
+        free = self.casadi.forward_dynamics(q, v, tau)
+        MinvS = ca.solve(self.casadi.mass_matrix(q), S)
+        H = ca.diag(hold)
+        lock = ca.solve(
+            ca.mtimes([H, ca.mtimes(S.T, MinvS), H]) + ca.DM.eye(nb) - H,
+            -ca.mtimes(H, free[list(brake_v)]),
+        )
+        return free + ca.mtimes(MinvS, lock), tau_b + lock
+
     def state_derivative(self, x, u):
         """xdot = [v; ddq] with tau = B u + tau_passive, for CasADi (SX, MX) or numeric input."""
         return self.dynamics(x, u)

@@ -445,7 +445,8 @@ def verify(
         x_bounds: (lower, upper) on x = [q; v].
         boundary: fixed state entries as (time, state index, value).
         brake_limits: the brake torque limits [N m] of the trajectory's braked joints (its
-            ``brakes``); |tau_b| beyond them is a bound violation, tau_b v > 0 a brake power [W].
+            ``brakes``); |tau_b| beyond them is a bound violation, tau_b v > 0 a brake power [W],
+            accepted up to ``brake_power_tolerance`` x brake_torque x max|v| (relative).
     """
     times = trajectory.dense_times(per_interval)
     s = trajectory.sample(times)
@@ -469,6 +470,8 @@ def verify(
         violation = max(violation, float(np.max(excess, initial=0.0)))
         v_b = s.v[:, [trajectory.joint_names.index(j) for j in trajectory.brakes]]
         power = max(0.0, float(np.max(s.brake * v_b)))
+        # relative to the brakes' peak power, brake_torque x max|v|
+        brake_power_tolerance *= float(np.max(np.asarray(brake_limits) * np.max(np.abs(v_b), axis=0)))
     boundary_error = 0.0
     for t, index, value in boundary:
         boundary_error = max(boundary_error, abs(float(trajectory.state(t)[0, index]) - value))

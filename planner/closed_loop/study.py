@@ -20,11 +20,13 @@ import numpy as np
 
 from ..angles import wrap
 from ..checking.clearance import clearances
+from ..control.brake_tvlqr import BrakeTVLQR
 from ..errors import ProblemError
 from ..metrics import Scores, scores_of
 from ..problem import Problem, VerifySpec
 from ..robot import Robot
 from ..sim import SimulationResult, simulate
+from ..sim.braked import simulate_braked
 from ..trajectory import Trajectory
 from .cases import Case, cases_for
 from .controllers import make_controller
@@ -118,10 +120,14 @@ def run_study(
     x_goal = goal_state(problem, robot, reference)
     runs: list[Run] = []
     bar = _progress(progress, len(names) * len(cases))
+    limits = _brake_limits(problem, reference, names)
     for name in names:
-        controller = make_controller(name, robot, reference, spec)
+        if limits is None:
+            controller = make_controller(name, robot, reference, spec)
+        else:
+            controller = BrakeTVLQR(robot, reference, limits, Q=spec.tvlqr.Q, R=spec.tvlqr.R)
         for case in cases:
-            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case, limits)
             s = scores_of(result, robot, x_goal)
             clearance = least_clearance(problem, robot, result)
             converged = (
@@ -183,9 +189,44 @@ def least_clearance(problem: Problem, robot: Robot, result: SimulationResult) ->
     return float(clearances(problem, robot, q)[0].min())
 
 
-def _simulate_case(robot: Robot, controller, x0, duration: float, spec: VerifySpec, case: Case):
-    """One closed-loop run of a study and its wall-clock time [s]."""
+def _brake_limits(problem: Problem, reference: Trajectory, names: list[str]) -> np.ndarray | None:
+    """The brake torques [N m] of a reference with brakes (None without): its runs are tracked
+    by :class:`planner.control.BrakeTVLQR` on the braked plant (:func:`planner.sim.simulate_braked`)."""
+    if not reference.brakes:
+        return None
+    if names != ["tvlqr"]:
+        raise ProblemError(
+            f"verify.controllers: a plan with brakes is tracked by tvlqr (per phase) alone, got {names}"
+        )
+    return np.array([float(problem.robot.joints[j].brake_torque) for j in reference.brakes])
+
+
+def _simulate_case(
+    robot: Robot,
+    controller,
+    x0,
+    duration: float,
+    spec: VerifySpec,
+    case: Case,
+    brakes: np.ndarray | None = None,
+):
+    """One closed-loop run of a study and its wall-clock time [s] (``brakes``: the brake torques
+    of the reference's braked joints, on the braked plant)."""
     started = time.perf_counter()
+    if brakes is not None:
+        result = simulate_braked(
+            robot,
+            controller.trajectory.brakes,
+            brakes,
+            controller,
+            x0,
+            duration,
+            plant_dt=spec.plant_dt,
+            control_dt=spec.control_dt,
+            perturbations=case.perturbations,
+            seed=spec.seed,
+        )
+        return result, time.perf_counter() - started
     result = simulate(
         robot,
         controller,

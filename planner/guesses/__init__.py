@@ -7,7 +7,7 @@ A new guess type is a new module plus one line in :data:`PROVIDERS`.
 from __future__ import annotations
 
 from ..problem import Problem
-from . import csv, free_path, linear, multistart, passive_path, random_paths, rewinding, simulation
+from . import ap_chain, csv, free_path, linear, multistart, passive_path, random_paths, rewinding, simulation
 from .base import GuessRequest, Provided, Provider
 from .linear import linear_guess
 
@@ -20,16 +20,20 @@ PROVIDERS: dict[str, Provider] = {
     "multistart": Provider(multistart.provide, after_candidates=True),
     "random": Provider(random_paths.provide),
     "free_path": Provider(free_path.provide),
+    "ap_chain": Provider(ap_chain.provide),
 }
 
 
 def guess_types(problem: Problem) -> list[str]:
     """The guess types of a problem: ``initial_guess.type``, or for ``auto`` the task kind's
-    default: the global search of random paths when time is optimized (any task kind), the
+    default: seed 003's A/P chain where ``task.modes`` gives brake phases, the global search of
+    random paths when time is optimized (any task kind), the
     rewinding guess for a swing-up of fixed time, else the straight line (a collision-free path
     when the scene has obstacles)."""
     kind = problem.initial_guess.type
     if kind == "auto":
+        if problem.task.modes:
+            return ["ap_chain"]
         if problem.objective.time > 0:
             return ["random"]
         if problem.task.kind == "swing_up":

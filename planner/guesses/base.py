@@ -46,6 +46,9 @@ class Provided:
     ``min_starts``, ``max_iterations``, ``start_options``, ``scaling``, ``hops``, ``hop_patience``,
     ``hop_chains``, ``hop_round``, ``hop_check``, ``hop_iterations``; see
     :func:`planner.planning.screening.screen`)."""
+    modes: dict[str, list[str]] | None = None
+    """``task.modes`` for the OCP the guesses are solved in (phases of brake modes), when the
+    provider chose them."""
     hop: Callable[[Guess, int], Guess] | None = None
     """``hop(centre, index)``: a perturbation of a converged coarse solution, for the screening's
     basin hops (None: no hops)."""

@@ -89,6 +89,10 @@ class OCP:
     """Typical magnitude of each control (nu), as ``x_scale``."""
     T_scale: float | None = None
     """Typical horizon [s], as ``x_scale`` (the interval lengths of optimized meshes: T_scale / N)."""
+    halving_controls: np.ndarray | None = None
+    """Per control, whether its interior arcs count for the cost's refinement (the halving of
+    :meth:`~planner.ocp.solve.OCPSolver.refine`; None: every control). A brake's torque is off
+    its bounds wherever the brake is released, with no discretization error to halve."""
     phases: list[PhaseBounds] = field(default_factory=list)
     """A sequence of phases, each with its own bounds and a free duration (empty: one phase
     with the path bounds alone). Every mesh of the OCP is then split into as many runs of

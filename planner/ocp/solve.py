@@ -219,6 +219,9 @@ class OCPSolver:
             if fix_time and "T" in disc.index:
                 t_index = disc.index["T"]
                 lbw[t_index] = ubw[t_index] = np.clip(w[t_index], disc.lbw[t_index], disc.ubw[t_index])
+            elif fix_time and "H" in disc.index:  # optimized lengths (phases): the mesh held as it is
+                h_index = disc.index["H"]
+                lbw[h_index] = ubw[h_index] = np.clip(w[h_index], disc.lbw[h_index], disc.ubw[h_index])
             result = solver.solve(w, self.ocp.weight_vector(weights), lbw=lbw, ubw=ubw)
             values = disc.unpack(result.w)
             steps.append(
@@ -371,7 +374,11 @@ class OCPSolver:
         halving = cost_tolerance is not None
         halving_limit = min(max_intervals, 4 * solution.disc.N)
         for _round in range(max_rounds):
-            interior = off_bounds(solution, self.ocp.u_lower, self.ocp.u_upper) if halving else None
+            interior = (
+                off_bounds(solution, self.ocp.u_lower, self.ocp.u_upper, mask=self.ocp.halving_controls)
+                if halving
+                else None
+            )
             if errors.max(initial=0.0) <= 1.0 and (interior is None or not interior.any()):
                 break
             h = np.diff(solution.breaks)
@@ -455,13 +462,19 @@ def switch_phases(
 
 
 def off_bounds(
-    solution: OCPSolution, lower: np.ndarray, upper: np.ndarray, tolerance: float = 1e-3
+    solution: OCPSolution,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float = 1e-3,
+    mask: np.ndarray | None = None,
 ) -> np.ndarray:
     """Per interval, whether a control with finite bounds is off them (by more than ``tolerance``
     x its range): an interior or singular arc, or an interval that holds a switch. A control
-    without finite bounds is never on them: every interval, when there is one."""
+    without finite bounds is never on them: every interval, when there is one. ``mask``: the
+    controls considered (default: all)."""
     pattern, bounded = _saturation(solution, lower, upper, tolerance)
-    return np.any(pattern[bounded] == 0, axis=0) | bool(not bounded.all())
+    mask = np.ones(len(bounded), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    return np.any(pattern[bounded & mask] == 0, axis=0) | bool(not bounded[mask].all())
 
 
 def uniform_fractions(n: int) -> np.ndarray:

@@ -115,6 +115,11 @@ def plan(
     guesses: list[Guess] = []
     for kind in (k for k in types if not PROVIDERS[k].after_candidates):
         provided = PROVIDERS[kind].provide(GuessRequest(problem, task, say))
+        if provided.modes is not None:  # the provider chose the brake phases
+            problem = problem.model_copy(deep=True)
+            problem.task.modes = provided.modes
+            task = build_ocp(problem, robot)
+            say(f"brake phases: {provided.modes}")
         if provided.torque_bound is not None:
             task = task.with_torque_bound(provided.torque_bound)
         provided.guesses = [perturb(g) for g in provided.guesses]

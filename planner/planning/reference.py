@@ -10,7 +10,8 @@ from .result import PlanResult
 
 
 def with_torque_fraction(problem: Problem, fraction: float) -> Problem:
-    """A copy of the problem whose effort limits (and the rewinding's torque cap) are scaled by
+    """A copy of the problem whose effort limits, brake torques (the brakes' margin, which a
+    controller can spend where the plan slips) and the rewinding's torque cap are scaled by
     ``fraction``; the copy is validated like the file."""
     if fraction >= 1.0:
         return problem
@@ -18,8 +19,13 @@ def with_torque_fraction(problem: Problem, fraction: float) -> Problem:
     for joint in scaled.robot.joints.values():
         if isinstance(joint.effort_limit, float):  # not 'none'
             joint.effort_limit = joint.effort_limit * fraction
-    if scaled.robot.all_joints is not None and isinstance(scaled.robot.all_joints.effort_limit, float):
-        scaled.robot.all_joints.effort_limit = scaled.robot.all_joints.effort_limit * fraction
+        if joint.brake_torque is not None:
+            joint.brake_torque = joint.brake_torque * fraction
+    every = scaled.robot.all_joints
+    if every is not None and isinstance(every.effort_limit, float):
+        every.effort_limit = every.effort_limit * fraction
+    if every is not None and every.brake_torque is not None:
+        every.brake_torque = every.brake_torque * fraction
     rw = scaled.initial_guess.rewinding
     if rw.max_torque is not None:
         rw.max_torque = rw.max_torque * fraction

@@ -84,22 +84,12 @@ def brakes_of(problem: Problem, robot: Robot) -> Brakes | None:
 
 
 def _accelerations(robot: Robot, brakes: Brakes, x: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(ddq, brake torques tau_b + lambda) with u = [u_a (nu); tau_b (nb); h (nb); ...]:
-    lambda solves (H W H + I - H) lambda = -H ddq_free[J], W = S^T M^-1 S, H = diag(h), so that
-    a held joint (h = 1) does not accelerate and a free one (h = 0) gets no lock torque."""
-    nq, nu, nb = robot.nq, robot.nu, brakes.count
-    q, v = x[:nq], x[nq:]
-    tau_b, hold = u[nu : nu + nb], u[nu + nb : nu + 2 * nb]
-    S = ca.DM(brakes.selection(robot.nv))
-    tau = ca.mtimes(ca.DM(robot.B), u[:nu]) + robot.passive_torque(q, v) + ca.mtimes(S, tau_b)
-    free = robot.casadi.forward_dynamics(q, v, tau)
-    MinvS = ca.solve(robot.casadi.mass_matrix(q), S)
-    H = ca.diag(hold)
-    lock = ca.solve(
-        ca.mtimes([H, ca.mtimes(S.T, MinvS), H]) + ca.DM.eye(nb) - H,
-        -ca.mtimes(H, free[brakes.v_index.tolist()]),
+    """(ddq, brake torques tau_b + lambda) with u = [u_a (nu); tau_b (nb); h (nb); ...]
+    (:meth:`planner.Robot.braked_accelerations`)."""
+    nu, nb = robot.nu, brakes.count
+    return robot.braked_accelerations(
+        x, u[:nu], brakes.v_index.tolist(), u[nu : nu + nb], u[nu + nb : nu + 2 * nb]
     )
-    return free + ca.mtimes(MinvS, lock), tau_b + lock
 
 
 def braked_dynamics(robot: Robot, brakes: Brakes, x: ca.SX, u: ca.SX) -> ca.SX:

@@ -197,6 +197,7 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
         + [f"hold_{n}" for n in (brakes.joints if brakes is not None else [])]
         + [f"slack{i}" for i in range(2 * cost.slack)],
         phases=mode_phases(problem, robot, brakes, 2 * nq, cost.u.numel()),
+        halving_controls=None if nb == 0 else np.r_[np.ones(nu), np.zeros(2 * nb), np.ones(2 * cost.slack)],
     )
     x0_guess, xT_guess = guess_point(initial), guess_point(final)
     if problem.transcription.scaling == "robot":

@@ -1,0 +1,402 @@
+"""Brakes in the problem file and the OCP, seed 003's A/P chain, and the shipped brake scenario
+(issue 13, items 2, 3, 5 and 6).
+
+Claims checked, each against a reference that does not share the planner's code:
+- a held brake (h = 1) locks its joint: the planner's accelerations have the joint's at 0, and
+  the brake torque is the lock torque computed independently with Pinocchio (ABA and M^-1),
+  within 1e-9 N m; released (h = 0) the brake torque is tau_b alone;
+- the phases of task.modes bound the brake controls and the braked joint's velocity where a
+  phase starts, and nothing else;
+- the A/P chain of the shipped scenario is P, A, P (fold link 2, turn, unfold: 2 brake events), every lattice
+  point of it free by GEOS's distances, its P segments on the first-order curve of mode P;
+- the shipped scenario (problems/seed003_brakes_two_obstacles.yaml): the straight joint path
+  enters 'sweep' and the obstacle-free brake-free optimum enters 'behind' (GEOS); the
+  minimum-time brake-assisted plan T* = 0.7982 s, the plan on the chain's modes 1.684 s and the
+  brake-free plan among the discs 1.562 s (README, to the digits printed); each verified and
+  passed by planner check, which rejects the written CSV with its brake torques doubled (brake
+  limits), of the opposite sign (brake power, passive residual) or zeroed (passive residual);
+- bad input: a brake on an actuated joint, modes for a joint without a brake or an unknown one,
+  modes of different lengths: exit 2 with one line.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planner.checking import check
+from planner.checking.clearance import clearances
+from planner.cli import main
+from planner.errors import ProblemError
+from planner.methods.ap_chain import curve_step, search_chain
+from planner.planning import plan
+from planner.problem import Problem
+from planner.tasks import build_ocp, load_robot
+from planner.tasks.brakes import brake_modes, mode_sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "problems" / "seed003_brakes_two_obstacles.yaml"
+NO_SCENE = """
+name: brake_probe
+robot:
+  name: seed003_arm
+  joints: {joint1: {effort_limit: 2.0}, joint2: {brake_torque: 2.0}}
+task:
+  kind: rest_to_rest
+  initial: {q: [0, 0]}
+  final: {q: [pi/2, 0]}
+objective: {time: 1, effort: 1.0e-3}
+horizon: {T: free}
+"""
+
+
+def scenario() -> Problem:
+    return Problem.from_yaml(SCENARIO)
+
+
+def _lock_torque(robot, q, v, u, tau_b) -> tuple[np.ndarray, float]:
+    """Pinocchio's accelerations with joint 2 locked, and the lock's torque (independent of the
+    planner's CasADi): a = aba(tau) + M^-1 e2 lambda with (M^-1)_22 lambda = -aba(tau)_2."""
+    model, data = robot.model, robot.model.createData()
+    tau = robot.B @ u + robot.passive_torque_numeric(q, v) + np.array([0.0, tau_b])
+    free = pin.aba(model, data, q, v, tau).copy()
+    Minv = np.linalg.inv(pin.crba(model, data, q))
+    lam = -free[1] / Minv[1, 1]
+    return free + Minv[:, 1] * lam, tau_b + lam
+
+
+def test_a_held_brake_locks_its_joint_with_the_lock_torque():
+    """Claim: with h = 1 the OCP's dynamics give joint 2 zero acceleration and the brake torque
+    equals Pinocchio's lock torque (1e-9); with h = 0 they are the free dynamics with tau_b. A
+    damaged reference (the lock torque of the wrong joint) misses by far more."""
+    p = Problem.from_text(
+        NO_SCENE.replace("final: {q: [pi/2, 0]}", "final: {q: [pi/2, 0]}\n  modes: {joint2: [A]}")
+    )
+    robot = load_robot(p)
+    task = build_ocp(p, robot)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v = rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2)
+        u, tau_b = rng.uniform(-2, 2, 1), float(rng.uniform(-1, 1))
+        held = np.asarray(task.ocp.dynamics(np.r_[q, v], np.r_[u, tau_b, 1.0])).ravel()
+        a_ref, torque_ref = _lock_torque(robot, q, v, u, tau_b)
+        assert abs(held[3]) < 1e-9
+        np.testing.assert_allclose(held[2:], a_ref, atol=1e-9)
+        torque = float(task.brake_torque(np.r_[q, v], np.r_[u, tau_b, 1.0]))
+        assert torque == pytest.approx(torque_ref, abs=1e-9)
+        wrong = -pin.aba(robot.model, robot.model.createData(), q, v, robot.B @ u)[0]
+        assert abs(torque - wrong) > 1e-3
+        free = np.asarray(task.ocp.dynamics(np.r_[q, v], np.r_[u, tau_b, 0.0])).ravel()
+        ref = pin.aba(robot.model, robot.model.createData(), q, v, robot.B @ u + np.array([0.0, tau_b]))
+        np.testing.assert_allclose(free[2:], ref, atol=1e-9)
+        assert float(task.brake_torque(np.r_[q, v], np.r_[u, tau_b, 0.0])) == pytest.approx(tau_b, abs=1e-12)
+
+
+def test_modes_become_phase_bounds():
+    """Claim: task.modes [P, A, P] gives three phases: P fixes tau_b = h = 0; A fixes tau_b = 0,
+    h = 1 and v2 = 0 where it starts; no other bound. Without modes the hold is 0 everywhere."""
+    p = Problem.from_text(
+        NO_SCENE.replace("final: {q: [pi/2, 0]}", "final: {q: [pi/2, 0]}\n  modes: {joint2: [P, A, P]}")
+    )
+    task = build_ocp(p, load_robot(p))
+    phases = task.ocp.phases
+    assert [ph.name for ph in phases] == ["phase 1 (joint2 P)", "phase 2 (joint2 A)", "phase 3 (joint2 P)"]
+    assert phases[0].u_lower.tolist() == [-np.inf, 0.0, 0.0] and phases[0].u_upper.tolist() == [
+        np.inf,
+        0.0,
+        0.0,
+    ]
+    assert phases[1].u_lower.tolist() == [-np.inf, 0.0, 1.0] and phases[1].u_upper.tolist() == [
+        np.inf,
+        0.0,
+        1.0,
+    ]
+    assert phases[1].x0_lower.tolist() == [-np.inf, -np.inf, -np.inf, 0.0]
+    assert np.isinf(phases[0].x0_lower).all() and np.isinf(phases[2].x0_upper).all()
+    searched = build_ocp(Problem.from_text(NO_SCENE), load_robot(p)).ocp
+    assert searched.phases == [] and searched.u_upper.tolist() == [2.0, 2.0, 0.0]
+
+
+def test_mode_runs():
+    """Claim: brake_modes and mode_sequence name A (held), P (released) and S (slipping) runs."""
+    modes = brake_modes(np.array([0.0, 0.0, 1.5, 2.0, 2.0]), np.array([1.0, 1.0, 0.0, 2.0, 2.0]), 2.0)
+    assert modes == ["P", "P", "A", "S", "S"]
+    assert mode_sequence(modes, np.full(5, 0.1)) == [("P", 0.2), ("A", 0.1), ("S", pytest.approx(0.2))]
+    assert mode_sequence(modes, np.full(5, 0.1), shortest=0.15) == [
+        ("P", pytest.approx(0.3)),
+        ("S", pytest.approx(0.2)),
+    ]
+
+
+def _free(p: Problem):
+    robot = load_robot(p)
+
+    def free(q):
+        return clearances(p, robot, np.atleast_2d(q))[0].min(axis=1) >= 2 * p.scene.margin
+
+    return robot, free
+
+
+def test_the_chain_of_the_scenario_folds_turns_and_unfolds():
+    """Claim: the A/P chain of the shipped scenario is P, A, P with 2 brake events; every point
+    is free by GEOS's distances (2 x margin); A segments keep q2, P segments follow the
+    first-order curve (each step of the lattice reproduced by curve_step to 1e-12); the search
+    restricted to [A] alone (the straight sweep) finds nothing. A damaged curve (the P steps
+    with q1's displacement doubled) fails the curve check."""
+    robot, free = _free(scenario())
+    start, goal = np.zeros(2), np.array([np.pi / 2, 0.0])
+    chain = search_chain(robot, ["joint2"], start, goal, free)
+    assert chain.modes == ["joint2", "A", "joint2"] and chain.events == 2
+    for seg in chain.segments:
+        assert free(seg.path).all()
+        if seg.mode == "A":
+            assert np.ptp(seg.path[:, 1]) == 0.0
+        else:
+            for a, b in zip(seg.path[:-1], seg.path[1:], strict=True):
+                np.testing.assert_allclose(curve_step(robot, a, 1, np.array([0]), b[1] - a[1]), b, atol=1e-12)
+            damaged = seg.path.copy()
+            damaged[1:, 0] = damaged[0, 0] + 2 * (damaged[1:, 0] - damaged[0, 0])
+            assert not np.allclose(
+                curve_step(robot, damaged[0], 1, np.array([0]), damaged[1, 1] - damaged[0, 1]), damaged[1]
+            )
+    np.testing.assert_allclose(chain.segments[-1].path[-1], goal, atol=1e-12)
+    assert search_chain(robot, ["joint2"], start, goal, free, sequence=["A"]) is None
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (
+            ("joint2: {brake_torque: 2.0}", "joint1: {effort_limit: 2.0, brake_torque: 1.0}"),
+            "joint 'joint1' is actuated",
+        ),
+        (
+            ("final: {q: [pi/2, 0]}", "final: {q: [pi/2, 0]}\n  modes: {joint1: [A]}"),
+            "joint 'joint1' has no brake",
+        ),
+        (
+            ("final: {q: [pi/2, 0]}", "final: {q: [pi/2, 0]}\n  modes: {elbow: [A]}"),
+            "task.modes.elbow': unknown joint",
+        ),
+        (("joint2: {brake_torque: 2.0}", "joint2: {brake_torque: 0.0}"), "brake_torque"),
+    ],
+    ids=["actuated", "unbraked", "unknown", "zero"],
+)
+def test_bad_brake_input_exits_2_with_one_line(tmp_path, capsys, edit, message):
+    """Claim (item 6): a brake on an actuated joint, modes naming a joint without a brake or an
+    unknown joint, a brake torque <= 0: planner solve exits 2 with one line naming the field."""
+    text = NO_SCENE.replace(*edit)
+    if "joint1: {effort_limit: 2.0, brake_torque" in text:
+        text = text.replace(", joint2: {brake_torque: 2.0}", "")
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err and str(path) in err, err
+
+
+def test_modes_of_different_lengths_are_refused():
+    with pytest.raises(ProblemError, match="one mode per phase"):
+        Problem.from_text(
+            NO_SCENE.replace("effort_limit: 2.0}", "effort_limit: 2.0}, joint3: {brake_torque: 1.0}").replace(
+                "final: {q: [pi/2, 0]}", "final: {q: [pi/2, 0]}\n  modes: {joint2: [A, P], joint3: [A]}"
+            )
+        )
+
+
+# ------------------------------------------------------------------------- the shipped scenario
+@pytest.fixture(scope="module")
+def searched():
+    return plan(scenario())
+
+
+def _written(result, tmp_path: Path) -> Path:
+    from planner.output import write_outputs
+
+    out = tmp_path / "plan"
+    write_outputs(result, out)
+    return out / "trajectory.csv"
+
+
+def _damaged(path: Path, tmp_path: Path, factor: float) -> Path:
+    rows = list(csv.reader(path.open()))
+    col = rows[0].index("brake_joint2")
+    for row in rows[1:]:
+        row[col] = repr(float(row[col]) * factor)
+    out = tmp_path / f"damaged_{factor:g}.csv"
+    with out.open("w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    return out
+
+
+@pytest.mark.slow
+def test_the_brake_assisted_plan_is_fastest_and_checked(searched, tmp_path, capsys):
+    """Claim: the shipped scenario's plan (searched brake torques) is solved at T* = 0.7982 s
+    (README, 4 digits), keeps the margin (1 cm, less 2 mm at most on 1 ms samples), releases,
+    slips, releases and slips (the brake torque reaching the 2 N m limit, to IPOPT's bound
+    relaxation, 1e-5), and planner check of the written CSV exits 0; the CSV with the brake
+    torques doubled fails the brake limits, with their sign flipped the brake power and the
+    passive residual, zeroed the passive residual."""
+    assert searched.solved, searched.reason
+    T = searched.trajectory.duration
+    assert T == pytest.approx(0.7982, abs=5e-5)
+    tr, knots = searched.trajectory, searched.trajectory.knots
+    brake = tr.brake(0.5 * (knots[:-1] + knots[1:]))[:, 0]
+    speed = [
+        np.abs(tr.v(np.linspace(a, b, 9))[:, 1]).max() for a, b in zip(knots[:-1], knots[1:], strict=True)
+    ]
+    runs = mode_sequence(brake_modes(brake, np.array(speed), 2.0), np.diff(knots), shortest=0.01 * T)
+    assert [m for m, _ in runs] == ["P", "S", "P", "S"], runs  # released, slipping, released, slipping
+    p = scenario()
+    t = searched.trajectory.uniform_times(1e-3)
+    least = clearances(p, searched.robot, searched.trajectory.q(t))[0].min()
+    assert least >= 0.01 - 2e-3, least  # the margin, less what it dips between collocation points
+    assert np.max(np.abs(searched.trajectory.brake(t))) == pytest.approx(2.0, abs=1e-5)
+    path = _written(searched, tmp_path)
+    assert main(["check", str(path), "--problem", str(SCENARIO)]) == 0, capsys.readouterr().err
+    capsys.readouterr()
+    for factor, failing in (
+        (2.0, {"brake limits"}),
+        (-1.0, {"brake power", "passive residual"}),
+        (0.0, {"passive residual"}),
+    ):
+        report = check(_damaged(path, tmp_path, factor), p, robot=searched.robot, simulate=False)
+        assert failing <= {item.name for item in report.failures}, (factor, report.failure_lines())
+
+
+@pytest.mark.slow
+def test_the_three_plans_side_by_side(searched):
+    """Claim (item 5): the straight joint path enters 'sweep' and the obstacle-free brake-free
+    optimum enters 'behind' (GEOS, by at least 1 cm); among the discs the brake-free plan takes
+    1.562 s and the plan on the A/P chain's modes (P, A, P) 1.684 s, both above the brake-assisted
+    0.7982 s (README, to the digits printed), each solved and verified."""
+    p = scenario()
+    robot = load_robot(p)
+    straight = np.column_stack([np.linspace(0, np.pi / 2, 91), np.zeros(91)])
+    values, labels = clearances(p, robot, straight)
+    assert values[:, [i for i, lb in enumerate(labels) if "sweep" in lb]].min() < -0.01
+    free_open = p.model_copy(deep=True)
+    free_open.robot.joints.pop("joint2")
+    free_open.scene.obstacles = []
+    free_open.transcription.mesh_refinement = None  # where it goes is all this needs
+    open_plan = plan(free_open)
+    assert open_plan.solution.success
+    q = open_plan.trajectory.q(open_plan.trajectory.uniform_times(1e-3))
+    values, labels = clearances(p, robot, q)
+    behind = [i for i, lb in enumerate(labels) if "behind" in lb]
+    assert values[:, behind].min() < -0.01
+    brake_free = p.model_copy(deep=True)
+    brake_free.robot.joints.pop("joint2")
+    free_plan = plan(brake_free)
+    assert free_plan.solved, free_plan.reason
+    assert free_plan.trajectory.duration == pytest.approx(1.562, abs=5e-4)
+    chained = p.model_copy(deep=True)
+    chained.initial_guess.type = "ap_chain"
+    chain_plan = plan(chained)
+    assert chain_plan.solved, chain_plan.reason
+    assert chain_plan.problem.task.modes == {"joint2": ["P", "A", "P"]}
+    assert chain_plan.trajectory.duration == pytest.approx(1.684, abs=5e-4)
+    assert searched.trajectory.duration < free_plan.trajectory.duration < chain_plan.trajectory.duration
+    summary = json.loads(json.dumps(chain_plan.summary(), default=str))
+    assert summary["status"] == "solved"
+
+
+# ------------------------------------------------------------------------- brakes in closed loop
+class _Hold:
+    """A test controller: constant torque u, constant brake capacity c."""
+
+    def __init__(self, u: float, c: float) -> None:
+        self.u, self.c = u, c
+
+    def reset(self, t0, x0) -> None:
+        pass
+
+    def __call__(self, t, x):
+        return np.array([self.u])
+
+    def brake_command(self, t, x):
+        return np.array([self.c])
+
+
+def test_the_braked_plant_sticks_and_slips():
+    """Claim: a clamped brake whose capacity exceeds the lock torque holds joint 2 exactly at rest
+    (v2 = 0 at every step) while joint 1 turns, its torque Pinocchio's lock torque (1e-9 N m);
+    below it, the joint slips with the brake torque -c sign(v2) and follows scipy's DOP853 on the
+    same Coulomb-braked dynamics to 1e-6 rad; released (c = 0), the free plant."""
+    from scipy.integrate import solve_ivp
+
+    from planner.sim.braked import simulate_braked
+
+    p = Problem.from_text(NO_SCENE)
+    robot = load_robot(p)
+    x0 = np.array([0.0, 0.5, 0.0, 0.0])
+    held = simulate_braked(robot, ["joint2"], [2.0], _Hold(1.0, 2.0), x0, 0.3)
+    assert np.all(held.x[:, 3] == 0.0) and np.all(held.x[:, 1] == 0.5) and held.x[-1, 2] > 1.0
+    brake = held.trajectory.brake(held.t[10:12])[:, 0]
+    _, lock = _lock_torque(robot, held.x[10, :2], held.x[10, 2:], np.array([1.0]), 0.0)
+    assert brake[0] == pytest.approx(lock, abs=1e-9) and abs(lock) < 2.0
+    c = 0.2 * abs(lock)  # too weak to hold: it slips from the start
+    slip = simulate_braked(robot, ["joint2"], [2.0], _Hold(1.0, c), x0, 0.3)
+    sign = np.sign(slip.x[5, 3])
+    assert np.all(np.sign(slip.x[1:, 3]) == sign)
+
+    def f(t, y):
+        tau = robot.B @ np.array([1.0]) + np.array([0.0, -c * sign])
+        return np.r_[y[2:], pin.aba(robot.model, robot.model.createData(), y[:2], y[2:], tau)]
+
+    ref = solve_ivp(f, (0.0, 0.3), x0, method="DOP853", rtol=1e-11, atol=1e-11, dense_output=True)
+    np.testing.assert_allclose(slip.x[:, :2], ref.sol(slip.t).T[:, :2], atol=1e-6)
+    assert np.abs(slip.trajectory.brake(slip.t[1:])[:, 0] + c * sign).max() < 1e-12
+    free = simulate_braked(robot, ["joint2"], [2.0], _Hold(1.0, 0.0), x0, 0.3)
+    assert np.abs(free.x[:, :2] - slip.x[:, :2]).max() > 1e-3
+
+
+@pytest.mark.slow
+def test_brake_tvlqr_tracks_the_scenario_without_collision(searched):
+    """Claim (item 4): TVLQR per phase with the brake torque as its second input where the plan
+    slips tracks the full-torque plan on the braked plant: the nominal run ends within 1e-2 of the
+    goal and never nearer an obstacle than 5 mm; with the brake left released (a controller
+    without brake commands) the same run misses the goal by more than 0.1."""
+    from planner.closed_loop.study import run_study
+
+    p = scenario()
+    study = run_study(p, searched.robot, searched.trajectory, case_sets=["nominal"])
+    (row,) = study.table()
+    assert row["success"] and row["final_error"] < 1e-2 and row["least_clearance"] > 0.005, row
+    from planner.control.brake_tvlqr import BrakeTVLQR
+    from planner.sim.braked import simulate_braked
+
+    controller = BrakeTVLQR(searched.robot, searched.trajectory, [2.0])
+    controller.brake_command = lambda t, x: np.zeros(1)
+    tr = searched.trajectory
+    result = simulate_braked(searched.robot, ["joint2"], [2.0], controller, tr.state(0)[0], tr.duration + 3.0)
+    assert np.linalg.norm(result.x[-1] - tr.state(tr.tf)[0]) > 0.1
+
+
+@pytest.mark.slow
+def test_planner_verify_of_the_scenario_passes_the_discs():
+    """Claim (item 4, README): planner verify's study of the shipped scenario (its reference
+    planned at 80 % of the motor's and the brake's limits; nominal, +-10 % masses and inertias,
+    a 1 N m x 10 ms impulse on joint 2: 12 runs on the braked plant) has no run nearer a disc
+    than 7 mm, and at least 10 of the 12 end within verify.success_tolerance (1e-2) of the goal;
+    the same study on the nominal plant with every disc 2 cm larger reports collisions."""
+    from planner.closed_loop.study import run_study
+    from planner.robustness import robustness
+
+    p = scenario()
+    study = robustness(p)
+    rows = study.table()
+    assert len(rows) == 12
+    assert min(r["least_clearance"] for r in rows) > 0.007, rows
+    assert sum(r["success"] for r in rows) >= 10, rows
+    grown = p.model_copy(deep=True)
+    for disc in grown.scene.obstacles:
+        disc.radius += 0.02
+    damaged = run_study(grown, study.robot, study.reference, case_sets=["nominal"])
+    (row,) = damaged.table()
+    assert row["least_clearance"] < 0 and not row["success"], row
