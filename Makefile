@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/nmpc.py
 	$(PY) benchmarks/zoo.py
 	$(PY) benchmarks/obstacles.py
+	$(PY) benchmarks/brakes.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

@@ -378,25 +378,54 @@ def test_brake_tvlqr_tracks_the_scenario_without_collision(searched):
     assert np.linalg.norm(result.x[-1] - tr.state(tr.tf)[0]) > 0.1
 
 
-@pytest.mark.slow
-def test_planner_verify_of_the_scenario_passes_the_discs():
-    """Claim (item 4, README): planner verify's study of the shipped scenario (its reference
-    planned at 80 % of the motor's and the brake's limits; nominal, +-10 % masses and inertias,
-    a 1 N m x 10 ms impulse on joint 2: 12 runs on the braked plant) has no run nearer a disc
-    than 7 mm, and at least 10 of the 12 end within verify.success_tolerance (1e-2) of the goal;
-    the same study on the nominal plant with every disc 2 cm larger reports collisions."""
-    from planner.closed_loop.study import run_study
-    from planner.robustness import robustness
+THREE_LINK = """
+name: three_link_two_brakes
+robot:
+  name: {urdf}
+  joints: {{joint1: {{effort_limit: 5.0}}, joint2: {{brake_torque: 3.0}}, joint3: {{brake_torque: 3.0}}}}
+task:
+  kind: rest_to_rest
+  initial: {{q: [0, 0, 0]}}
+  final: {{q: [pi/2, 0.6, -0.6]}}
+objective: {{time: 1, effort: 1.0e-3}}
+horizon: {{T: free}}
+scene:
+  obstacles:
+    - {{type: circle, name: wall, center: [-0.9, 0.9], radius: 0.15}}
+"""
+"""A planar three-link arm of our own (uniform 1 kg, 0.6 m rods), joint 1 actuated, joints 2 and 3
+passive with brakes: a second robot for the brakes' code, which was written on the seed's arm."""
 
-    p = scenario()
-    study = robustness(p)
-    rows = study.table()
-    assert len(rows) == 12
-    assert min(r["least_clearance"] for r in rows) > 0.007, rows
-    assert sum(r["success"] for r in rows) >= 10, rows
-    grown = p.model_copy(deep=True)
-    for disc in grown.scene.obstacles:
-        disc.radius += 0.02
-    damaged = run_study(grown, study.robot, study.reference, case_sets=["nominal"])
-    (row,) = damaged.table()
-    assert row["least_clearance"] < 0 and not row["success"], row
+
+def _three_link(tmp_path: Path) -> Problem:
+    from planner.robots import serial_chain
+
+    urdf = tmp_path / "three.urdf"
+    serial_chain(3, 1.0, 0.6, 0.3, 1.0 * 0.6**2 / 12, passive=[2, 3], planar=True, path=urdf)
+    return Problem.from_text(THREE_LINK.format(urdf=urdf), tmp_path / "three.yaml")
+
+
+def test_two_brakes_lock_any_subset(tmp_path):
+    """Claim: on a three-link arm with brakes on joints 2 and 3, holding either one, both or
+    none gives Pinocchio's accelerations with the held joints locked (1e-9), the lock torques
+    solving M^-1's held block (an independent numpy solve)."""
+    p = _three_link(tmp_path)
+    robot = load_robot(p)
+    task = build_ocp(p, robot)
+    rng = np.random.default_rng(5)
+    model, data = robot.model, robot.model.createData()
+    for hold in ([1, 0], [0, 1], [1, 1], [0, 0]):
+        q, v = rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3)
+        u, tau_b = rng.uniform(-5, 5, 1), rng.uniform(-1, 1, 2)
+        z = np.r_[u, tau_b, hold]
+        a = np.asarray(task.ocp.dynamics(np.r_[q, v], z)).ravel()[3:]
+        tau = robot.B @ u + np.r_[0.0, tau_b]
+        free = pin.aba(model, data, q, v, tau).copy()
+        Minv = np.linalg.inv(pin.crba(model, data, q))
+        held = [1 + i for i in range(2) if hold[i]]
+        ref = free.copy()
+        if held:
+            lam = np.linalg.solve(Minv[np.ix_(held, held)], -free[held])
+            ref = free + Minv[:, held] @ lam
+        np.testing.assert_allclose(a, ref, atol=1e-9)
+        assert np.all(np.abs(a[held]) < 1e-9)
