@@ -213,30 +213,17 @@ def _simulate_case(
     """One closed-loop run of a study and its wall-clock time [s] (``brakes``: the brake torques
     of the reference's braked joints, on the braked plant)."""
     started = time.perf_counter()
+    options = {
+        "plant_dt": spec.plant_dt,
+        "control_dt": spec.control_dt,
+        "perturbations": case.perturbations,
+        "seed": spec.seed,
+    }
     if brakes is not None:
-        result = simulate_braked(
-            robot,
-            controller.trajectory.brakes,
-            brakes,
-            controller,
-            x0,
-            duration,
-            plant_dt=spec.plant_dt,
-            control_dt=spec.control_dt,
-            perturbations=case.perturbations,
-            seed=spec.seed,
-        )
-        return result, time.perf_counter() - started
-    result = simulate(
-        robot,
-        controller,
-        x0,
-        duration,
-        plant_dt=spec.plant_dt,
-        control_dt=spec.control_dt,
-        perturbations=case.perturbations,
-        seed=spec.seed,
-    )
+        braked = controller.trajectory.brakes
+        result = simulate_braked(robot, braked, brakes, controller, x0, duration, **options)
+    else:
+        result = simulate(robot, controller, x0, duration, **options)
     return result, time.perf_counter() - started
 
 
