@@ -124,8 +124,14 @@ def test_minimal_time_does_not_depend_on_N(name):
 
 
 # solved and verified by their own tests (with more checks): tests/test_planar.py plans the
-# chapter-4 problems, tests/test_nmpc.py the reference of the NMPC tracking problem
-SOLVED_ELSEWHERE = {"book_4_2_planar_acrobot", "book_4_3_planar_paa", "nmpc_spong_tracking"}
+# chapter-4 problems, tests/test_nmpc.py the reference of the NMPC tracking problem,
+# tests/test_brakes_planning.py the brake scenario (written, then passed by planner check)
+SOLVED_ELSEWHERE = {
+    "book_4_2_planar_acrobot",
+    "book_4_3_planar_paa",
+    "nmpc_spong_tracking",
+    "seed003_brakes_two_obstacles",
+}
 SHIPPED = sorted(p.stem for p in (ROOT / "problems").glob("*.yaml") if p.stem not in SOLVED_ELSEWHERE)
 
 
