@@ -2,10 +2,11 @@
 another tool's, through a column map) or from a :class:`~planner.trajectory.Trajectory`.
 
 Our ``trajectory.csv`` has the columns ``t``, ``q_<joint>``, ``v_<joint>``, ``a_<joint>``,
-``tau_<joint>`` (every joint, model order) and ``u_<joint>`` (actuated joints), SI units. The
-check reads only ``t``, ``q_*``, ``v_*`` and ``u_*``: it derives accelerations from its own
-spline and joint torques from u and the robot's passive-force model, so that a file's own ``a``
-and ``tau`` cannot vouch for themselves.
+``tau_<joint>`` (every joint, model order), ``u_<joint>`` (actuated joints) and ``brake_<joint>``
+(braked joints), SI units. The check reads only ``t``, ``q_*``, ``v_*``, ``u_*`` and, where the
+problem has brakes, ``brake_*``: it derives accelerations from its own spline and joint torques
+from u, the brake torques and the robot's passive-force model, so that a file's own ``a`` and
+``tau`` cannot vouch for themselves.
 
 A column map names, for a canonical column, the file's column: ``time=time,q1=pos1,v1=vel1,
 u2=tau2`` (a RealAIGym CSV ``time,pos1,pos2,vel1,vel2,tau1,tau2``). Canonical names are ``t``

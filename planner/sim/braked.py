@@ -81,18 +81,20 @@ class BrakedPlant:
 
     def step(
         self, x: np.ndarray, u: np.ndarray, extra: np.ndarray, stuck: np.ndarray, slip: np.ndarray, dt: float
-    ) -> np.ndarray:
-        def f(y: np.ndarray) -> np.ndarray:
-            a = self.accelerations(y, u, extra, stuck, slip)[0]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step with the brakes' state held: (x after dt, the brake torques at x)."""
+
+        def f(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            a, brake = self.accelerations(y, u, extra, stuck, slip)
             v = y[self.nq :].copy()
             v[[self.brake_v[i] for i in np.flatnonzero(stuck)]] = 0.0
-            return np.r_[v, a]
+            return np.r_[v, a], brake
 
-        k1 = f(x)
-        k2 = f(x + 0.5 * dt * k1)
-        k3 = f(x + 0.5 * dt * k2)
-        k4 = f(x + dt * k3)
-        return x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        k1, brake = f(x)
+        k2 = f(x + 0.5 * dt * k1)[0]
+        k3 = f(x + 0.5 * dt * k2)[0]
+        k4 = f(x + dt * k3)[0]
+        return x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), brake
 
 
 # Longer than 80 lines: the loop of planner.sim.simulate (saturation, noise, impulses) with the
@@ -161,14 +163,16 @@ def simulate_braked(
         v_b = x[nq:][brake_v]
         stuck = stuck & (capacity > 0)
         stuck |= (np.abs(v_b) <= STICK_SPEED) & (capacity > 0)
-        free_a, _ = plant.accelerations(x, u, extra, np.zeros(nb, bool), np.zeros(nb))
         if stuck.any():  # does each lock hold?
             _, lock = plant.accelerations(x, u, extra, stuck, np.zeros(nb))
             stuck &= np.abs(lock) <= capacity
-        direction = np.where(np.abs(v_b) > STICK_SPEED, np.sign(v_b), np.sign(free_a[brake_v]))
+        direction = np.sign(v_b)
+        at_rest = np.abs(v_b) <= STICK_SPEED
+        if at_rest.any():  # from rest, a slipping brake opposes the free acceleration
+            free_a, _ = plant.accelerations(x, u, extra, np.zeros(nb, bool), np.zeros(nb))
+            direction = np.where(at_rest, np.sign(free_a[brake_v]), direction)
         slip = -capacity * direction
-        _, brake = plant.accelerations(x, u, extra, stuck, slip)
-        x_new = plant.step(x, u, extra, stuck, slip, plant_dt)
+        x_new, brake = plant.step(x, u, extra, stuck, slip, plant_dt)
         crossed = (~stuck) & (capacity > 0) & (x_new[nq:][brake_v] * v_b < 0)
         for i in np.flatnonzero(crossed | stuck):
             x_new[nq + brake_v[i]] = 0.0
