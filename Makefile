@@ -30,16 +30,18 @@ demo: $(STAMP)
 	$(VENV)/bin/planner robots --check
 	$(VENV)/bin/planner solve problems/spong_acrobot_min_time.yaml --out results/spong_acrobot_min_time
 
-# Tests run on every core (pytest-xdist, --dist loadgroup: a module's tests stay on one worker, so
-# its fixtures are computed once; the zoo's robots spread over the workers: tests/conftest.py).
+# Tests run on every core (pytest-xdist, --dist loadgroup: a group's tests stay on one worker, so
+# its fixtures are computed once; groups are modules, the zoo's robots and test_swing_up's
+# problems, handed out heaviest first in the order tests/conftest.py sorts them, which
+# --no-loadscope-reorder keeps).
 # The 30 slowest tests are listed at the end, so every CI log shows where the time goes.
 test: $(STAMP)
-	$(PY) -m pytest -n auto --dist loadgroup --durations=30; status=$$?; \
+	$(PY) -m pytest -n auto --dist loadgroup --no-loadscope-reorder --durations=30; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$status
 
 # The fast subset for iteration: everything but the slow reproductions.
 test-fast: $(STAMP)
-	$(PY) -m pytest -n auto --dist loadgroup -m "not slow"
+	$(PY) -m pytest -n auto --dist loadgroup --no-loadscope-reorder -m "not slow"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bridge.py

@@ -7,13 +7,52 @@ import os
 os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 
 
+# Measured seconds of the heaviest xdist groups (the CI run of 2026-12-18 on this 2-core machine,
+# --durations=30 summed per group). The groups start heaviest first, so that no long group is
+# left to run alone at the end; groups not listed follow in collection order. A stale figure
+# only costs wall time, never a result.
+GROUP_SECONDS = {
+    "test_swing_up-book_4_4_planar_pa3": 490,
+    "test_closed_loop": 175,
+    "test_obstacles": 160,
+    "test_swing_up-spong_acrobot_min_time": 150,
+    "test_brakes_planning": 120,
+    "test_notebooks": 100,
+    "test_swing_up-nmpc_planar_paa": 85,
+    "test_planar": 80,
+    "zoo-acrobot_large_strong": 75,
+    "zoo-acrobot_unit": 65,
+    "zoo-acrobot_spong_weak": 60,
+    "zoo-acrobot_large": 55,
+    "test_swing_up-seed003_obstacles_min_time": 50,
+    "zoo-paa_three_link": 50,
+    "zoo-realaigym_acrobot": 40,
+}
+
+
+def _group(item) -> str:
+    """An item's xdist group: its own ``xdist_group`` mark (the zoo's robots), else the module's
+    ``xdist_group_of(item)`` (test_swing_up: the problem a test plans), else its module."""
+    marker = item.get_closest_marker("xdist_group")
+    if marker is not None:
+        return marker.args[0]
+    module = item.module.__name__
+    of = getattr(item.module, "xdist_group_of", None)
+    key = of(item) if of is not None else None
+    return f"{module}-{key}" if key else module
+
+
 def pytest_collection_modifyitems(config, items):
-    """Tests run on every core with ``--dist loadgroup`` (Makefile): a module's tests stay on one
-    worker (its module fixtures are computed once), except tests that carry their own
-    ``xdist_group`` (the zoo's robots: independent plans of a minute each, spread over the
-    workers instead of queued on one)."""
+    """Tests run on every core with ``--dist loadgroup --no-loadscope-reorder`` (Makefile): the
+    tests of a group stay on one worker (its module fixtures and shared plans are computed once),
+    and the groups are handed out in the order of ``items``, which this sorts heaviest group first
+    (GROUP_SECONDS; stable, so a group's tests keep their order)."""
     import pytest
 
+    groups = {}
     for item in items:
+        group = _group(item)
+        groups.setdefault(group, len(groups))
         if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+            item.add_marker(pytest.mark.xdist_group(group))
+    items.sort(key=lambda item: (-GROUP_SECONDS.get(_group(item), 0), groups[_group(item)]))

@@ -39,6 +39,30 @@ def planned(p: Problem):
     return _PLANS[key]
 
 
+# the problem each module fixture plans (with `planned`)
+FIXTURE_PROBLEM = {
+    "book_3_2": "book_3_2_rewinding_acrobot",
+    "spong": "spong_acrobot_min_time",
+    "book_3_1": "book_3_1_pendubot_swing_up",
+    "book_4_4": "book_4_4_planar_pa3",
+    "seed003_obstacles": "seed003_obstacles_min_time",
+}
+
+
+def xdist_group_of(item) -> str | None:
+    """The xdist group of a test of this module (tests/conftest.py): the problem it plans, so that
+    the tests of one problem share a worker and its one plan (`planned`; the fragility tests'
+    references are these plans), and different problems spread over the workers. The N test
+    plans other transcriptions: a group of its own."""
+    callspec = getattr(item, "callspec", None)
+    name = callspec.params.get("name") if callspec is not None else None
+    if name is not None and item.originalname == "test_minimal_time_does_not_depend_on_N":
+        return f"N-{name}"
+    if name is None:
+        name = next((FIXTURE_PROBLEM[f] for f in item.fixturenames if f in FIXTURE_PROBLEM), None)
+    return name
+
+
 @pytest.fixture(scope="module")
 def book_3_2():
     return planned(problem("book_3_2_rewinding_acrobot"))
