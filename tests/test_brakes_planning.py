@@ -9,12 +9,13 @@ Claims checked, each against a reference that does not share the planner's code:
   phase starts, and nothing else;
 - the A/P chain of the shipped scenario is P, A, P (fold link 2, turn, unfold: 2 brake events), every lattice
   point of it free by GEOS's distances, its P segments on the first-order curve of mode P;
-- the shipped scenario (problems/seed003_brakes_two_obstacles.yaml): the straight joint path
-  enters 'sweep' and the obstacle-free brake-free optimum enters 'behind' (GEOS); the
-  minimum-time brake-assisted plan T* = 0.7982 s, the plan on the chain's modes 1.684 s and the
-  brake-free plan among the discs 1.562 s (README, to the digits printed); each verified and
-  passed by planner check, which rejects the written CSV with its brake torques doubled (brake
-  limits), of the opposite sign (brake power, passive residual) or zeroed (passive residual);
+- the shipped scenario (problems/seed003_brakes_two_obstacles.yaml): the minimum-time
+  brake-assisted plan T* = 0.7982 s (README, to the digits printed), verified and passed by
+  planner check, which rejects the written CSV with its brake torques doubled (brake limits), of
+  the opposite sign (brake power, passive residual) or zeroed (passive residual); the three plans
+  side by side (the straight path and the open-plane brake-free optimum entering the discs, the
+  brake-free plan among them 1.562 s, the plan on the chain's modes 1.684 s) are asserted by
+  notebooks/05_brakes_and_obstacles.ipynb, which tests/test_notebooks.py runs;
 - bad input: a brake on an actuated joint, modes for a joint without a brake or an unknown one,
   modes of different lengths: exit 2 with one line.
 """
@@ -22,7 +23,6 @@ Claims checked, each against a reference that does not share the planner's code:
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -267,43 +267,6 @@ def test_the_brake_assisted_plan_is_fastest_and_checked(searched, tmp_path, caps
     ):
         report = check(_damaged(path, tmp_path, factor), p, robot=searched.robot, simulate=False)
         assert failing <= {item.name for item in report.failures}, (factor, report.failure_lines())
-
-
-@pytest.mark.slow
-def test_the_three_plans_side_by_side(searched):
-    """Claim (item 5): the straight joint path enters 'sweep' and the obstacle-free brake-free
-    optimum enters 'behind' (GEOS, by at least 1 cm); among the discs the brake-free plan takes
-    1.562 s and the plan on the A/P chain's modes (P, A, P) 1.684 s, both above the brake-assisted
-    0.7982 s (README, to the digits printed), each solved and verified."""
-    p = scenario()
-    robot = load_robot(p)
-    straight = np.column_stack([np.linspace(0, np.pi / 2, 91), np.zeros(91)])
-    values, labels = clearances(p, robot, straight)
-    assert values[:, [i for i, lb in enumerate(labels) if "sweep" in lb]].min() < -0.01
-    free_open = p.model_copy(deep=True)
-    free_open.robot.joints.pop("joint2")
-    free_open.scene.obstacles = []
-    free_open.transcription.mesh_refinement = None  # where it goes is all this needs
-    open_plan = plan(free_open)
-    assert open_plan.solution.success
-    q = open_plan.trajectory.q(open_plan.trajectory.uniform_times(1e-3))
-    values, labels = clearances(p, robot, q)
-    behind = [i for i, lb in enumerate(labels) if "behind" in lb]
-    assert values[:, behind].min() < -0.01
-    brake_free = p.model_copy(deep=True)
-    brake_free.robot.joints.pop("joint2")
-    free_plan = plan(brake_free)
-    assert free_plan.solved, free_plan.reason
-    assert free_plan.trajectory.duration == pytest.approx(1.562, abs=5e-4)
-    chained = p.model_copy(deep=True)
-    chained.initial_guess.type = "ap_chain"
-    chain_plan = plan(chained)
-    assert chain_plan.solved, chain_plan.reason
-    assert chain_plan.problem.task.modes == {"joint2": ["P", "A", "P"]}
-    assert chain_plan.trajectory.duration == pytest.approx(1.684, abs=5e-4)
-    assert searched.trajectory.duration < free_plan.trajectory.duration < chain_plan.trajectory.duration
-    summary = json.loads(json.dumps(chain_plan.summary(), default=str))
-    assert summary["status"] == "solved"
 
 
 # ------------------------------------------------------------------------- brakes in closed loop

@@ -19,6 +19,7 @@ MIN_ASSERTS = {
     "02_closed_loop": 9,
     "03_planar_passive_first_joint": 20,
     "04_nmpc": 3,
+    "05_brakes_and_obstacles": 12,
 }
 
 
@@ -47,7 +48,12 @@ def test_every_notebook_asserts_its_headline_numbers():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+@pytest.mark.parametrize(
+    "path",
+    # each notebook its own xdist group (tests/conftest.py): independent kernels, spread over the workers
+    [pytest.param(p, marks=pytest.mark.xdist_group(f"notebook-{p.stem}")) for p in NOTEBOOKS],
+    ids=[p.stem for p in NOTEBOOKS],
+)
 def test_notebook_executes(path):
     nb = nbformat.read(path, as_version=4)
     NotebookClient(
