@@ -7,17 +7,20 @@ import os
 os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 
 
-# Measured seconds of the heaviest xdist groups (the CI run of 2026-12-18 on this 2-core machine,
-# --durations=30 summed per group). The groups start heaviest first, so that no long group is
-# left to run alone at the end; groups not listed follow in collection order. A stale figure
-# only costs wall time, never a result.
+# Seconds of the heaviest xdist groups in CI on this 2-core machine (--durations=30 of the run of
+# 2026-12-18 summed per group; notebook 05 and the changed tests of test_obstacles and
+# test_brakes_planning estimated from their standalone times). The groups start heaviest first,
+# so that no long group is left to run alone at the end; groups not listed follow in collection
+# order. A stale figure only costs wall time, never a result.
 GROUP_SECONDS = {
     "test_swing_up-book_4_4_planar_pa3": 490,
     "test_closed_loop": 175,
-    "test_obstacles": 160,
     "test_swing_up-spong_acrobot_min_time": 150,
-    "test_brakes_planning": 120,
-    "test_notebooks": 100,
+    "notebook-05_brakes_and_obstacles": 150,
+    "test_brakes_planning": 100,
+    "test_obstacles": 60,
+    "notebook-02_closed_loop": 50,
+    "notebook-03_planar_passive_first_joint": 45,
     "test_swing_up-nmpc_planar_paa": 85,
     "test_planar": 80,
     "zoo-acrobot_large_strong": 75,
