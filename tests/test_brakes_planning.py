@@ -392,3 +392,53 @@ def test_two_brakes_lock_any_subset(tmp_path):
             ref = free + Minv[:, held] @ lam
         np.testing.assert_allclose(a, ref, atol=1e-9)
         assert np.all(np.abs(a[held]) < 1e-9)
+
+
+CHAIN_MODES = {"joint2": ["A", "P", "A", "A", "P", "A"], "joint3": ["P", "A", "A", "P", "A", "A"]}
+"""The modes the A/P chain chooses for the three-link scene (10 deg lattice): each joint held
+in two phases in a row, and both held at the end."""
+
+
+def _dependent_rows(problem: Problem, task, intervals: int) -> int:
+    """Equality rows of the phased NLP (optimized phase lengths, as the pipeline builds it) that
+    depend on the others: its equality Jacobian's rank deficiency in the free variables, at a
+    random point within the bounds (numpy's SVD rank)."""
+    import casadi as ca
+
+    from planner.planning.steps import transcription_of
+
+    disc = transcription_of(problem.transcription).build(
+        task.ocp, np.full(intervals, 1.0 / intervals), optimize_lengths=True
+    )
+    eq, free = np.flatnonzero(disc.lbg == disc.ubg), np.flatnonzero(disc.lbw != disc.ubw)
+    lb, ub = np.clip(disc.lbw, -1, 1), np.clip(disc.ubw, -1, 1)
+    w = np.where(lb == ub, lb, np.random.default_rng(0).uniform(lb, ub))
+    jac = ca.Function("equality_jacobian", [disc.w, disc.p], [ca.jacobian(disc.g, disc.w)])
+    J = np.array(jac(w, np.zeros(disc.p.numel())))[np.ix_(eq, free)]
+    return len(eq) - int(np.linalg.matrix_rank(J))
+
+
+def test_a_joint_held_across_phases_adds_no_dependent_rows(tmp_path):
+    """Claim: with the chain's modes on the three-link arm (a joint held in consecutive phases and
+    at the end of a rest-to-rest task), the phased NLP's equality Jacobian has full row rank: the
+    held joint is bounded at rest only where its hold begins, and the final node leaves its
+    velocity to the hold. Damaged: bounding it again where a hold continues and keeping the
+    final bound gives 5 dependent rows (2 continued holds of joint 3, 1 of joint 2, 2 final
+    velocities), which IPOPT reported as "NLP is overconstrained" and could not solve from the
+    chain's guess (session-17 finding)."""
+    import dataclasses
+
+    p = _three_link(tmp_path)
+    p.task.modes = CHAIN_MODES
+    p.transcription.intervals = 30
+    task = build_ocp(p, load_robot(p))
+    held = [ph.held.tolist() for ph in task.ocp.phases]
+    assert held == [[4], [5], [4, 5], [4], [5], [4, 5]]  # v2, v3
+    assert _dependent_rows(p, task, 30) == 0
+    damaged = []
+    for ph in task.ocp.phases:
+        x0_lower, x0_upper = ph.x0_lower.copy(), ph.x0_upper.copy()
+        x0_lower[ph.held] = x0_upper[ph.held] = 0.0
+        damaged.append(dataclasses.replace(ph, x0_lower=x0_lower, x0_upper=x0_upper, held=None))
+    task.ocp.phases = damaged
+    assert _dependent_rows(p, task, 30) == 5

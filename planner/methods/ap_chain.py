@@ -11,10 +11,11 @@ The search is A* over a lattice of joint-space steps of one size: an A move step
 joint by +-step, a P_p move steps q_p by +-step and the actuated joints by the curve's
 displacement (RK4, two stages per step), so the passive joints stay on the lattice of the start
 and the actuated joints drift off it (states are visited once per lattice cell and mode). A move
-is free when ``free`` accepts its end and its midpoint. The cost is the joint-space length plus
-``switch_cost`` per change of mode (a brake event); the heuristic, the straight distance to the
-goal, never overestimates it. The goal is reached by a last A move where every passive joint is
-at its goal angle and the actuated joints are within a step of theirs.
+is free when ``free`` accepts its end and its midpoint (the moves of a state tested in one
+call). The cost is the joint-space length plus ``switch_cost`` per change of mode (a brake
+event); the heuristic, the straight distance to the goal, never overestimates it. The goal is
+reached by a last A move where every passive joint is at its goal angle and the actuated joints
+are within a step of theirs.
 
 A given ``sequence`` of modes (e.g. ``["P", "A", "P"]`` for one passive joint) restricts the
 search to chains with exactly those segments in that order (a segment may be empty only where
@@ -198,18 +199,24 @@ def search_chain(
             options += [(0, m) for m in modes if m != mode]
         elif phase + 1 < len(sequence):
             options.append((phase + 1, sequence[phase + 1]))
-        for next_phase, next_mode in options:
-            cost = g + (switch_cost if next_mode != mode else 0.0)
-            for x in moves(q, next_mode):
-                if (cell(x), next_phase, next_mode) in done:
-                    continue
-                if not free(np.vstack([0.5 * (q + x), x])).all():
-                    continue
-                gx = cost + float(np.linalg.norm(x - q))
-                heapq.heappush(
-                    frontier,
-                    (gx + float(np.linalg.norm(goal - x)), next(counter), gx, x, next_phase, next_mode, key),
-                )
+        candidates = [
+            (next_phase, next_mode, x)
+            for next_phase, next_mode in options
+            for x in moves(q, next_mode)
+            if (cell(x), next_phase, next_mode) not in done
+        ]
+        if not candidates:
+            continue
+        ends = np.array([x for _, _, x in candidates])
+        ok = free(np.vstack([0.5 * (q + ends), ends])).reshape(2, -1).all(axis=0)  # one call a node
+        for (next_phase, next_mode, x), clear in zip(candidates, ok, strict=True):
+            if not clear:
+                continue
+            gx = g + (switch_cost if next_mode != mode else 0.0) + float(np.linalg.norm(x - q))
+            heapq.heappush(
+                frontier,
+                (gx + float(np.linalg.norm(goal - x)), next(counter), gx, x, next_phase, next_mode, key),
+            )
     return None
 
 

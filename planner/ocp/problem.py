@@ -50,6 +50,11 @@ class PhaseBounds:
     u_lower: np.ndarray
     u_upper: np.ndarray
     name: str = ""
+    held: np.ndarray | None = None
+    """Indices of states the phase keeps at 0 throughout (a held joint's velocity: at rest where
+    the hold begins, then locked). Where the last phase holds one and the final bounds allow 0,
+    the transcription leaves its final node unbounded: the bound would repeat what the phase
+    implies, a dependent equality row that IPOPT's linear algebra does not tolerate."""
 
 
 @dataclass

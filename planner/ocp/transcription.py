@@ -77,7 +77,8 @@ def phase_groups(N: int, phases: int) -> np.ndarray:
 
 def _phase_bounds(ocp: OCP, index: dict, groups: np.ndarray, lbw: np.ndarray, ubw: np.ndarray) -> None:
     """Intersect the bounds of w with each interval's phase bounds (its controls) and with each
-    phase's start bounds (the first node of its run)."""
+    phase's start bounds (the first node of its run); release the final node's bounds on the
+    states the last phase holds (:attr:`PhaseBounds.held`)."""
     groups = np.asarray(groups, dtype=int)
     for k, p in enumerate(groups):
         phase = ocp.phases[p]
@@ -88,6 +89,13 @@ def _phase_bounds(ocp: OCP, index: dict, groups: np.ndarray, lbw: np.ndarray, ub
             idx = index["X"][:, k]
             lbw[idx] = np.maximum(lbw[idx], phase.x0_lower)
             ubw[idx] = np.minimum(ubw[idx], phase.x0_upper)
+    held = ocp.phases[groups[-1]].held
+    if held is not None and len(held):
+        held = np.asarray(held, dtype=int)
+        idx = index["X"][held, -1]
+        implied = (lbw[idx] <= 0.0) & (ubw[idx] >= 0.0)  # the final bounds allow what the hold gives
+        lbw[idx[implied]] = ocp.x_lower[held][implied]
+        ubw[idx[implied]] = ocp.x_upper[held][implied]
 
 
 # ------------------------------------------------------------------------- discretized NLP

@@ -148,10 +148,11 @@ def mode_sequence(modes: list[str], durations: np.ndarray, shortest: float = 0.0
 def mode_phases(
     problem: Problem, robot: Robot, brakes: Brakes | None, nx: int, nu_ocp: int
 ) -> list[PhaseBounds]:
-    """The phases of ``task.modes``: in a phase where a braked joint is ``A`` it is at rest at
-    the phase's start and held (h = 1, tau_b = 0: the arm moves as the reduced model with the
-    joint locked, its lock torque within the limit); where it is ``P`` tau_b = h = 0. Empty
-    without ``task.modes``.
+    """The phases of ``task.modes``: in a phase where a braked joint is ``A`` it is held (h = 1,
+    tau_b = 0: the arm moves as the reduced model with the joint locked, its lock torque within
+    the limit), at rest where the hold begins (the phase's start, unless the joint was held in the
+    phase before: a second bound there would repeat the first); where it is ``P`` tau_b = h = 0.
+    Empty without ``task.modes``.
 
     Raises:
         ProblemError: a mode sequence for an unknown joint or for a joint without a brake.
@@ -173,16 +174,23 @@ def mode_phases(
     for k in range(count):
         x0_lower, x0_upper = np.full(nx, -np.inf), np.full(nx, np.inf)
         u_lower, u_upper = np.full(nu_ocp, -np.inf), np.full(nu_ocp, np.inf)
+        held = []
         for i, joint in enumerate(brakes.joints):
-            mode = modes.get(joint, [None] * count)[k]
+            sequence = modes.get(joint, [None] * count)
+            mode = sequence[k]
             tau_b, hold = robot.nu + i, robot.nu + brakes.count + i
-            if mode == "A":  # at rest where it engages, then held
-                x0_lower[robot.nq + brakes.v_index[i]] = x0_upper[robot.nq + brakes.v_index[i]] = 0.0
+            if mode == "A":  # at rest where it engages (not again where it stays held), then held
+                v = robot.nq + int(brakes.v_index[i])
+                if k == 0 or sequence[k - 1] != "A":
+                    x0_lower[v] = x0_upper[v] = 0.0
+                held.append(v)
                 u_lower[[tau_b, hold]], u_upper[[tau_b, hold]] = (0.0, 1.0), (0.0, 1.0)
             elif mode == "P":
                 u_lower[[tau_b, hold]] = u_upper[[tau_b, hold]] = 0.0
             else:  # searched within the phase
                 u_lower[hold] = u_upper[hold] = 0.0
         label = ", ".join(f"{j} {m[k]}" for j, m in modes.items())
-        phases.append(PhaseBounds(x0_lower, x0_upper, u_lower, u_upper, f"phase {k + 1} ({label})"))
+        phases.append(
+            PhaseBounds(x0_lower, x0_upper, u_lower, u_upper, f"phase {k + 1} ({label})", np.array(held, int))
+        )
     return phases
