@@ -424,8 +424,8 @@ def test_a_joint_held_across_phases_adds_no_dependent_rows(tmp_path):
     held joint is bounded at rest only where its hold begins, and the final node leaves its
     velocity to the hold. Damaged: bounding it again where a hold continues and keeping the
     final bound gives 5 dependent rows (2 continued holds of joint 3, 1 of joint 2, 2 final
-    velocities), which IPOPT reported as "NLP is overconstrained" and could not solve from the
-    chain's guess (session-17 finding)."""
+    velocities): IPOPT had not solved that NLP from the chain's guess after 10 min, and solved
+    it without them in 82 s (N = 60)."""
     import dataclasses
 
     p = _three_link(tmp_path)
