@@ -9,26 +9,26 @@ os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 
 # Seconds of the heaviest xdist groups in CI on this 2-core machine (--durations=30 of the runs of
 # 2026-12-18 summed per group; test_obstacles and test_brakes_planning after their changes
-# estimated from standalone times). The groups start heaviest first,
-# so that no long group is left to run alone at the end; groups not listed follow in collection
-# order. A stale figure only costs wall time, never a result.
+# estimated from standalone times). The groups start heaviest first, so that no long group is
+# left to run alone at the end; groups not listed follow in collection order. A stale figure
+# only costs wall time, never a result.
 GROUP_SECONDS = {
     "test_swing_up-book_4_4_planar_pa3": 490,
     "test_closed_loop": 175,
     "test_swing_up-spong_acrobot_min_time": 150,
     "notebook-05_brakes_and_obstacles": 130,
     "test_brakes_planning": 100,
-    "test_obstacles": 60,
-    "notebook-02_closed_loop": 50,
-    "notebook-03_planar_passive_first_joint": 45,
     "test_swing_up-nmpc_planar_paa": 85,
     "test_planar": 80,
     "zoo-acrobot_large_strong": 75,
     "zoo-acrobot_unit": 65,
+    "test_obstacles": 60,
     "zoo-acrobot_spong_weak": 60,
     "zoo-acrobot_large": 55,
+    "notebook-02_closed_loop": 50,
     "test_swing_up-seed003_obstacles_min_time": 50,
     "zoo-paa_three_link": 50,
+    "notebook-03_planar_passive_first_joint": 45,
     "zoo-realaigym_acrobot": 40,
 }
 
