@@ -545,6 +545,15 @@ class TranscriptionSpec(StrictModel):
             "torques by the effort limits) or not scaled [-]"
         ),
     )
+    brake_relaxation: Number = Field(
+        0.0,
+        ge=0,
+        description=(
+            "upper bound of a brake's power over its torque limit, tau v / brake_torque (0: exact, a brake only "
+            "resists motion; the screening's coarse solves relax it by initial_guess.screening.brake_relaxation) "
+            "[rad/s]"
+        ),
+    )
 
 
 # ---------------------------------------------------------------------------- initial guess
@@ -803,6 +812,14 @@ class ScreeningSpec(StrictModel):
         2, ge=1, description="stop once this many starts reached the best cost so far (within 1e-3) [-]"
     )
     min_starts: int = Field(3, ge=1, description="starts screened before the agreement rule may stop [-]")
+    brake_relaxation: Number = Field(
+        0.01,
+        ge=0,
+        description=(
+            "the coarse solves' transcription.brake_relaxation: tau v <= 0 is a complementarity, on which most "
+            "coarse starts fail exactly; the fine solves start from the relaxed optima and are exact [rad/s]"
+        ),
+    )
 
 
 class FreePathSpec(StrictModel):

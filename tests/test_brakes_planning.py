@@ -210,6 +210,30 @@ def test_modes_of_different_lengths_are_refused():
 
 
 # ------------------------------------------------------------------------- the shipped scenario
+def test_the_screening_relaxes_the_brake_and_the_fine_solves_do_not():
+    """Claim: the screening's coarse problems bound the brake power tau v / brake_torque by
+    initial_guess.screening.brake_relaxation (0.01 rad/s by default) and the problem's own OCP by
+    0 (exact: the plans that are verified and written); 0 in the screening's settings keeps the
+    coarse solves exact too. (Its effect, measured on a three-link arm with two brakes: 7 of 24
+    coarse starts converge instead of 1, in a run of session 17.)"""
+    from planner.planning.screening import coarse_problem
+
+    def bound(problem: Problem) -> float:
+        task = build_ocp(problem, load_robot(problem))
+        [dissipation] = [c for c in task.ocp.path if c.name == "brake"]
+        return float(np.max(dissipation.upper))
+
+    p = scenario()
+    assert bound(p) == 0.0
+    assert bound(coarse_problem(p)) == 0.01
+    # the screening's own process relaxes the task it was given, as its pool's workers build it
+    task = build_ocp(p, load_robot(p))
+    [relaxed] = [c for c in task.with_brake_relaxation(0.01).ocp.path if c.name == "brake"]
+    assert relaxed.upper.tolist() == [0.01] and task.with_brake_relaxation(0.0) is task
+    p.initial_guess.screening.brake_relaxation = 0.0
+    assert bound(coarse_problem(p)) == 0.0
+
+
 @pytest.fixture(scope="module")
 def searched():
     return plan(scenario())

@@ -183,14 +183,15 @@ def coarse_problem(
     problem: Problem, intervals: int | None = None, spec: ScreeningSpec | None = None
 ) -> Problem:
     """The problem on the screening's transcription (its method, the screening's degree and
-    intervals or ``intervals``, its iteration limit, no mesh refinement); ``spec``: the screening
-    settings (default: the problem's)."""
+    intervals or ``intervals``, its iteration limit, its brake relaxation, no mesh refinement);
+    ``spec``: the screening settings (default: the problem's)."""
     spec = spec or problem.initial_guess.screening
     coarse = problem.model_copy(deep=True)
     tr = coarse.transcription
     tr.intervals = intervals if intervals is not None else min(tr.intervals, spec.intervals)
     tr.degree = min(tr.degree, spec.degree)
     tr.mesh_refinement = None
+    tr.brake_relaxation = max(tr.brake_relaxation, spec.brake_relaxation)
     coarse.solver.max_iterations = min(coarse.solver.max_iterations, spec.max_iterations)
     return coarse
 
@@ -331,6 +332,7 @@ def screen(
     start_options, scaling = overrides.pop("start_options", {}), overrides.pop("scaling", None)
     spec = problem.initial_guess.screening.model_copy(update=overrides)
     coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
+    task = task.with_brake_relaxation(coarse.transcription.brake_relaxation)  # as the pool's workers build it
     if scaling is not None:
         coarse.transcription.scaling = scaling
     if coarse.transcription.scaling == "robot":

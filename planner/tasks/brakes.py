@@ -102,13 +102,18 @@ def brake_torque_function(robot: Robot, brakes: Brakes, x: ca.SX, u: ca.SX) -> c
     return ca.Function("brake_torque", [x, u], [_accelerations(robot, brakes, x, u)[1]])
 
 
-def brake_constraints(robot: Robot, brakes: Brakes, x: ca.SX, u: ca.SX) -> list[Constraint]:
-    """|tau_j| / brake_torque <= 1 [-] and tau_j v_j / brake_torque <= 0 [rad/s]."""
+def brake_constraints(
+    robot: Robot, brakes: Brakes, x: ca.SX, u: ca.SX, relaxation: float = 0.0
+) -> list[Constraint]:
+    """|tau_j| / brake_torque <= 1 [-] and tau_j v_j / brake_torque <= ``relaxation`` [rad/s]
+    (0: exact)."""
     torque = _accelerations(robot, brakes, x, u)[1] / ca.DM(brakes.limits)
     v = x[robot.nq :][brakes.v_index.tolist()]
     return [
         Constraint(ca.Function("brake_limit", [x, u], [torque]), -1.0, 1.0, "brake limit"),
-        Constraint(ca.Function("brake_dissipation", [x, u], [torque * v]), -np.inf, 0.0, "brake"),
+        Constraint(
+            ca.Function("brake_dissipation", [x, u], [torque * v]), -np.inf, float(relaxation), "brake"
+        ),
     ]
 
 

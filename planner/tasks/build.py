@@ -70,6 +70,19 @@ class TaskOCP:
         ocp = dataclasses.replace(self.ocp, u_lower=u_lower, u_upper=u_upper)
         return dataclasses.replace(self, ocp=ocp, u_bounds=(-bound.copy(), bound.copy()))
 
+    def with_brake_relaxation(self, relaxation: float) -> TaskOCP:
+        """This task with its brakes' dissipation bounded by ``relaxation`` [rad/s] (tau v /
+        brake_torque; ``transcription.brake_relaxation``) instead of its own bound; the same task
+        where it has no brakes or that bound already."""
+        bound = float(relaxation)
+        if all(c.name != "brake" or np.all(c.upper == bound) for c in self.ocp.path):
+            return self
+        path = [
+            dataclasses.replace(c, upper=np.full(c.size, bound)) if c.name == "brake" else c
+            for c in self.ocp.path
+        ]
+        return dataclasses.replace(self, ocp=dataclasses.replace(self.ocp, path=path))
+
     def with_robot_scaling(self) -> TaskOCP:
         """This task with its NLP variables scaled by the robot (``transcription.scaling: robot``,
         :func:`variable_scales`; the torques by the OCP's present bounds)."""
@@ -168,7 +181,11 @@ def _compose(problem: Problem, robot: Robot) -> TaskOCP:
     )
     xdot = robot.dynamics(x, cost.u[:nu]) if brakes is None else braked_dynamics(robot, brakes, x, cost.u)
     dynamics = ca.Function("f", [x, cost.u], [xdot], ["x", "u"], ["xdot"])
-    brake_path = [] if brakes is None else brake_constraints(robot, brakes, x, cost.u)
+    brake_path = (
+        []
+        if brakes is None
+        else brake_constraints(robot, brakes, x, cost.u, problem.transcription.brake_relaxation)
+    )
     brake_torque = None if brakes is None else brake_torque_function(robot, brakes, x, cost.u)
     T, T_guess = horizon_of(problem)
     (x0_lower, x0_upper), (xT_lower, xT_upper) = bounds_of(initial), bounds_of(final)
