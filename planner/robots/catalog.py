@@ -80,6 +80,14 @@ def _rod(mass: float, length: float) -> Link:
     return Link(mass, length, length / 2, mass * length**2 / 12)
 
 
+_FOUR_LINK = (
+    Link(1.250, 0.340, 0.170, 0.0121),
+    Link(5.686, 0.290, 0.145, 0.0398),
+    Link(2.162, 0.520, 0.260, 0.0487),
+    Link(1.120, 0.540, 0.270, 0.0272),
+)
+"""Book Table 3.4 (the UTGR's links with link 1 of 1.250 kg instead of 1.258, and a fourth link)."""
+
 BUILTIN: dict[str, BuiltinRobot] = {
     r.name: r
     for r in [
@@ -112,6 +120,37 @@ BUILTIN: dict[str, BuiltinRobot] = {
             passive=(1,),
             planar=False,
             gravity=9.8,
+        ),
+        BuiltinRobot(
+            name="book_utgr",
+            description=(
+                "the three-link gymnast robot (UTGR), vertical, joint 1 passive (the hands on the bar), "
+                "joints 2 and 3 actuated"
+            ),
+            source="book Table 3.3, section 3.3",
+            links=(
+                Link(1.258, 0.34, 0.17, 0.0121),
+                Link(5.686, 0.29, 0.145, 0.0398),
+                Link(2.162, 0.52, 0.26, 0.0487),
+            ),
+            passive=(1,),
+            planar=False,
+            gravity=9.8,
+        ),
+        *(
+            BuiltinRobot(
+                name=f"book_four_link_passive{p}",
+                description=(
+                    f"the four-link vertical arm of section 3.4, joint {p} passive ({case}), "
+                    "the others actuated"
+                ),
+                source=f"book Table 3.4, section 3.4 ({case})",
+                links=_FOUR_LINK,
+                passive=(p,),
+                planar=False,
+                gravity=9.81,
+            )
+            for p, case in ((1, "case 1"), (3, "case 2"))
         ),
         BuiltinRobot(
             name="planar_acrobot",
