@@ -33,6 +33,8 @@ from planner.checking import check
 from planner.checking.clearance import clearances
 from planner.cli import main
 from planner.errors import ProblemError
+from planner.guesses import ap_chain as ap_chain_guesses
+from planner.guesses.base import GuessRequest
 from planner.methods.ap_chain import curve_step, search_chain
 from planner.planning import plan
 from planner.problem import Problem
@@ -198,6 +200,28 @@ def test_bad_brake_input_exits_2_with_one_line(tmp_path, capsys, edit, message):
     assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err and str(path) in err, err
+
+
+def test_a_chain_from_a_state_within_its_clearance_exits_2_naming_it(tmp_path, capsys):
+    """A start 15 mm from a disc passes the boundary check (1 x the 10 mm margin) but not the A/P
+    chain's free test (2 x, ``initial_guess.ap_chain.clearance``): planner solve exits 2 with one
+    line naming the state, its clearance and the setting; with clearance 1.4 the chain runs."""
+    disc = "scene:\n  margin: 0.01\n  link_radius: 0.02\n  obstacles:\n"
+    disc += "    - {type: circle, center: [0.05, 0.3], radius: 0.015}\ninitial_guess: {type: ap_chain}\n"
+    path = tmp_path / "near.yaml"
+    path.write_text(NO_SCENE + disc)
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert (
+        "initial configuration keeps 15.0 mm" in err and "ap_chain.clearance" in err and "20.0 mm" in err
+    ), err
+    loose = Problem.from_text(
+        (NO_SCENE + disc).replace("{type: ap_chain}", "{type: ap_chain, ap_chain: {clearance: 1.4}}")
+    )
+    robot = load_robot(loose)
+    provided = ap_chain_guesses.provide(GuessRequest(loose, build_ocp(loose, robot), lambda _m: None))
+    assert provided.modes is not None
 
 
 def test_modes_of_different_lengths_are_refused():

@@ -86,7 +86,8 @@ def provide(request: GuessRequest) -> Provided:
     """The A/P chain's guess, and its modes where ``task.modes`` does not give them.
 
     Raises:
-        ProblemError: no brakes, or a passive joint without one.
+        ProblemError: no brakes, a passive joint without one, or a start or goal nearer the scene
+            than the chain's clearance.
         PlanningError: no chain reaches the goal.
     """
     problem, task = request.problem, request.task
@@ -113,6 +114,15 @@ def provide(request: GuessRequest) -> Provided:
 
         def free(q):
             return test.clearance(np.atleast_2d(q)) >= required
+
+        for label, gap in zip(("initial", "final"), test.clearance(np.vstack([start, goal])), strict=True):
+            if gap < required:  # the boundary check asks for 1 x scene.margin, the chain for more
+                raise ProblemError(
+                    f"initial_guess ap_chain: the {label} configuration keeps {gap * 1e3:.1f} mm from the "
+                    f"scene, less than the chain's clearance {float(spec.clearance):g} x scene.margin = "
+                    f"{required * 1e3:.1f} mm; lower initial_guess.ap_chain.clearance (at least 1) or move "
+                    f"the {label} state"
+                )
 
     given = problem.task.modes
     sequence = _sequence(given, task.brakes.joints) if given else None
