@@ -32,7 +32,7 @@ import pytest
 from planner.checking import check
 from planner.checking.clearance import clearances
 from planner.cli import main
-from planner.errors import ProblemError
+from planner.errors import InputError, ProblemError
 from planner.guesses import ap_chain as ap_chain_guesses
 from planner.guesses.base import GuessRequest
 from planner.methods.ap_chain import curve_step, search_chain
@@ -148,7 +148,8 @@ def test_the_chain_of_the_scenario_folds_turns_and_unfolds():
     """Claim: the A/P chain of the shipped scenario is P, A, P with 2 brake events; every point
     is free by GEOS's distances (2 x margin); A segments keep q2, P segments follow the
     first-order curve (each step of the lattice reproduced by curve_step to 1e-12); the search
-    restricted to [A] alone (the straight sweep) finds nothing. A damaged curve (the P steps
+    restricted to [A] alone (the straight sweep) finds nothing; a goal inside the sweep disc is
+    refused, named. A damaged curve (the P steps
     with q1's displacement doubled) fails the curve check."""
     robot, free = _free(scenario())
     start, goal = np.zeros(2), np.array([np.pi / 2, 0.0])
@@ -168,6 +169,10 @@ def test_the_chain_of_the_scenario_folds_turns_and_unfolds():
             )
     np.testing.assert_allclose(chain.segments[-1].path[-1], goal, atol=1e-12)
     assert search_chain(robot, ["joint2"], start, goal, free, sequence=["A"]) is None
+    blocked = np.array([np.pi / 4, 0.0])  # the stretched arm through the 'sweep' disc
+    assert not free(blocked[None, :])[0]
+    with pytest.raises(InputError, match=r"the goal configuration \[0.785398, 0.0\] is not free"):
+        search_chain(robot, ["joint2"], start, blocked, free)
 
 
 @pytest.mark.parametrize(

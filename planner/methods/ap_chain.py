@@ -133,8 +133,9 @@ def search_chain(
             f"A/P chain: every passive joint needs a brake; passive {robot.passive}, braked {list(braked)}"
         )
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    if not free(np.vstack([start, goal])).all():
-        raise InputError("A/P chain: the start or the goal configuration is not free")
+    for label, q, ok in zip(("start", "goal"), (start, goal), free(np.vstack([start, goal])), strict=True):
+        if not ok:
+            raise InputError(f"A/P chain: the {label} configuration {np.round(q, 6).tolist()} is not free")
     actuated = np.array([names.index(j) for j in robot.actuated])
     passive = {j: names.index(j) for j in braked}
     steps = np.full(len(names), float(step))
