@@ -149,8 +149,8 @@ def test_the_chain_of_the_scenario_folds_turns_and_unfolds():
     is free by GEOS's distances (2 x margin); A segments keep q2, P segments follow the
     first-order curve (each step of the lattice reproduced by curve_step to 1e-12); the search
     restricted to [A] alone (the straight sweep) finds nothing; a goal inside the sweep disc is
-    refused, named. A damaged curve (the P steps
-    with q1's displacement doubled) fails the curve check."""
+    refused, named. A damaged curve (the P steps with q1's displacement doubled) fails the
+    curve check."""
     robot, free = _free(scenario())
     start, goal = np.zeros(2), np.array([np.pi / 2, 0.0])
     chain = search_chain(robot, ["joint2"], start, goal, free)
