@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
+from ..codegen import EXACT_FLAGS, compile_function, nlp_codegen_enabled
 from ..errors import PlanningError, RobotError
 from ..robot import Robot
 
@@ -41,14 +42,15 @@ def stage_shift(robot: Robot, q: np.ndarray, joint: str, target: float) -> float
     if travel == 0:
         return 0.0
     pieces = max(1, int(math.ceil(abs(travel) / math.pi)))
-    ratio = _passive_row(robot, len(_NODES))  # m1j / m11 is its row j
+    n = len(_NODES)
+    nodes = np.tile(np.asarray(q, dtype=float)[:, None], (1, pieces * n))
+    ends = [(start + travel * k / pieces, start + travel * (k + 1) / pieces) for k in range(pieces)]
+    for k, (a, b) in enumerate(ends):
+        nodes[j, k * n : (k + 1) * n] = 0.5 * (a + b) + 0.5 * (b - a) * _NODES
+    ratio = np.asarray(_passive_row(robot, pieces * n)(nodes))[j]  # m1j / m11 at every node, one call
     total = 0.0
-    for k in range(pieces):
-        a = start + travel * k / pieces
-        b = start + travel * (k + 1) / pieces
-        nodes = np.tile(np.asarray(q, dtype=float)[:, None], (1, len(_NODES)))
-        nodes[j] = 0.5 * (a + b) + 0.5 * (b - a) * _NODES
-        total += 0.5 * (b - a) * float(np.asarray(ratio(nodes))[j] @ _WEIGHTS)
+    for k, (a, b) in enumerate(ends):  # the pieces summed in order, each as a 64-node dot product
+        total += 0.5 * (b - a) * float(np.ascontiguousarray(ratio[k * n : (k + 1) * n]) @ _WEIGHTS)
     return -total
 
 
@@ -125,13 +127,18 @@ def simultaneous_final(
 
 
 def _passive_row(robot: Robot, n: int):
-    """CasADi function q -> M_p(q) / M_pp(q) (the passive row of M), mapped over n columns (cached)."""
+    """CasADi function q -> M_p(q) / M_pp(q) (the passive row of M), mapped over n columns (cached;
+    the column compiled as C where a compiler works, ``PLANNER_CODEGEN`` not 0: the multistarts of
+    :func:`sequential_targets` evaluate it some 10^5 times)."""
     cache = robot.__dict__.setdefault("_passive_row_cache", {})
     if n not in cache:
-        q = ca.SX.sym("q", robot.nq)
-        M = robot.casadi.mass_matrix(q)
-        p = int(robot.passive_v[0])
-        cache[n] = ca.Function("passive_row", [q], [M[p, :].T / M[p, p]]).map(n)
+        if None not in cache:  # one column, compiled once (EXACT_FLAGS: the VM's rounding, bit for bit)
+            q = ca.SX.sym("q", robot.nq)
+            M = robot.casadi.mass_matrix(q)
+            p = int(robot.passive_v[0])
+            row = ca.Function("passive_row", [q], [M[p, :].T / M[p, p]])
+            cache[None] = compile_function(row, EXACT_FLAGS) if nlp_codegen_enabled() else row
+        cache[n] = cache[None].map(n)
     return cache[n]
 
 
