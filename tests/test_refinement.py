@@ -55,3 +55,25 @@ def test_the_default_refinement_reaches_1e_7_on_a_few_hundred_intervals(name):
     assert new.T <= old.T + 1e-9, (new.T, old.T)
     if name == "acrobot_damped":
         assert old.disc.N > 400, old.disc.N
+
+
+@pytest.mark.slow
+def test_the_refinement_stops_where_the_residual_stops_falling():
+    """A refinement round that splits for the residual alone and does not lower the largest
+    residual ends the refinement on the mesh before it (the residual is at its floor, the NLP's
+    accuracy, which shorter intervals amplify). Spong's Acrobot at 1e-7 N m, started 1e-10 off its
+    guess (seed 2): the plan ends on the unperturbed plan's 194 intervals at its T to 1e-9 s,
+    verified. Without the rule it went on splitting (1.04e-7 N m on 194 intervals to 1.2e-4 on
+    685), failed the check, and was refined again to 3365 intervals at T = 2.74199 s, 1e-4 s off:
+    the damaged case these assertions reject."""
+    from planner.problem import PerturbationSpec
+
+    problem = Problem.from_yaml(Path(__file__).parents[1] / "problems" / "spong_acrobot_min_time.yaml")
+    reference = plan(problem)
+    problem.initial_guess.perturbation = PerturbationSpec(relative=1e-10, seed=2)
+    perturbed = plan(problem)
+    assert reference.solved and perturbed.solved, perturbed.reason
+    kept = [s for s in perturbed.solution.steps if "residual not lower" in s.label]
+    assert len(kept) == 1 and kept[0].label.endswith("kept 194 intervals)"), [s.label for s in kept]
+    assert perturbed.solution.disc.N == reference.solution.disc.N == 194
+    assert perturbed.solution.T == pytest.approx(reference.solution.T, abs=1e-9)

@@ -339,7 +339,13 @@ class OCPSolver:
         the cost by at most 3 x ``cost_tolerance`` x |cost| (the error left after it is about a
         third of its decrease), the cost did not go down, or the mesh would grow beyond 4 x the
         intervals it started from. A control without finite bounds counts as off them
-        everywhere."""
+        everywhere.
+
+        A round that splits for the residual alone (no halving, no bound overshoot) and does not
+        lower the largest residual ends the refinement on the mesh before it: the residual has
+        reached its floor, the NLP's own accuracy, which shorter intervals amplify (on Spong's
+        Acrobot at 1e-7 N m, a plan started 1e-10 off its guess went from 1.04e-7 N m on 194
+        intervals to 1.2e-4 on 685 by splitting). The round stays on record in the steps."""
         order = order or getattr(self.transcription, "degree", 3)
         steps = list(solution.steps)
         if self.ocp.phases:  # the OCP's own phases, kept as they are
@@ -385,10 +391,12 @@ class OCPSolver:
             pieces = np.ones(len(h), dtype=int)
             over = errors > 1.0
             pieces[over] = np.clip(np.ceil(errors[over] ** (1.0 / order) * 1.2), 2, 8).astype(int)
+            halved_round = False
             if interior is not None:
                 halved = pieces.copy()
                 halved[interior] = np.maximum(halved[interior], 2)
                 if halved.sum() <= halving_limit:
+                    halved_round = bool(interior.any())
                     pieces = halved
                 else:  # the halving ends at 4 x the mesh it started from
                     halving = False
@@ -425,9 +433,20 @@ class OCPSolver:
             if halving:
                 decrease = solution.cost - refined.cost
                 halving = decrease > 3.0 * cost_tolerance * max(abs(refined.cost), 1e-12)
-            solution, groups = refined, split
-            errors = scaled_errors(solution)
+            before = solution.steps[-1].max_residual
+            overshoot = bound_tolerance is not None and bool(
+                (self.interval_bound_violations(solution, samples) > bound_tolerance).any()
+            )
+            refined_errors = scaled_errors(refined)
             steps += refined.steps
+            residual_only = not halved_round and not overshoot and before is not None
+            if residual_only and refined.steps[-1].max_residual >= before:
+                # Split for the residual alone, and the largest residual did not go down: it is
+                # at its floor (the NLP's own accuracy, which shorter intervals amplify), and more
+                # rounds only grow the mesh. The mesh before the round is kept.
+                refined.steps[-1].label += f" (residual not lower: kept {solution.disc.N} intervals)"
+                break
+            solution, groups, errors = refined, split, refined_errors
             solution.steps = steps
         solution.steps = steps
         return solution
