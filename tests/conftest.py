@@ -15,10 +15,10 @@ os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 GROUP_SECONDS = {
     "test_swing_up-book_4_4_planar_pa3": 490,
     "test_closed_loop": 175,
-    "test_swing_up-spong_acrobot_min_time": 150,
     "notebook-05_brakes_and_obstacles": 130,
     "test_brakes_planning": 100,
     "test_swing_up-nmpc_planar_paa": 85,
+    "test_swing_up-spong_acrobot_min_time": 80,
     "test_planar": 80,
     "zoo-acrobot_large_strong": 75,
     "zoo-acrobot_unit": 65,
