@@ -366,17 +366,19 @@ class OCPSolver:
                 groups = None
             solution.steps = steps
 
-        def scaled_errors(solution: OCPSolution) -> np.ndarray:
+        def scaled_errors(solution: OCPSolution) -> tuple[np.ndarray, bool]:
             """Per interval, the residual in units of ``tolerance``, or a bound overshoot in units
-            of ``bound_tolerance`` where larger (> 1: split); the step records the residual."""
+            of ``bound_tolerance`` where larger (> 1: split), and whether any interval overshoots;
+            the step records the residual."""
             residuals = self.interval_residuals(solution, samples)
             solution.steps[-1].max_residual = float(residuals.max(initial=0.0))
             ratio = residuals / tolerance
-            if bound_tolerance is not None:
-                ratio = np.maximum(ratio, self.interval_bound_violations(solution, samples) / bound_tolerance)
-            return ratio
+            if bound_tolerance is None:
+                return ratio, False
+            overshoot = self.interval_bound_violations(solution, samples) / bound_tolerance
+            return np.maximum(ratio, overshoot), bool((overshoot > 1.0).any())
 
-        errors = scaled_errors(solution)
+        errors, overshoot = scaled_errors(solution)
         halving = cost_tolerance is not None
         halving_limit = min(max_intervals, 4 * solution.disc.N)
         for _round in range(max_rounds):
@@ -434,10 +436,7 @@ class OCPSolver:
                 decrease = solution.cost - refined.cost
                 halving = decrease > 3.0 * cost_tolerance * max(abs(refined.cost), 1e-12)
             before = solution.steps[-1].max_residual
-            overshoot = bound_tolerance is not None and bool(
-                (self.interval_bound_violations(solution, samples) > bound_tolerance).any()
-            )
-            refined_errors = scaled_errors(refined)
+            refined_errors, refined_overshoot = scaled_errors(refined)
             steps += refined.steps
             residual_only = not halved_round and not overshoot and before is not None
             if residual_only and refined.steps[-1].max_residual >= before:
@@ -446,7 +445,7 @@ class OCPSolver:
                 # rounds only grow the mesh. The mesh before the round is kept.
                 refined.steps[-1].label += f" (residual not lower: kept {solution.disc.N} intervals)"
                 break
-            solution, groups, errors = refined, split, refined_errors
+            solution, groups, errors, overshoot = refined, split, refined_errors, refined_overshoot
             solution.steps = steps
         solution.steps = steps
         return solution
