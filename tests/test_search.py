@@ -659,12 +659,17 @@ def test_hops_after_starts_that_agree_test_the_agreement():
         problem, task, [start, twin], schedule, overrides={**overrides, "hop_check": 0}, hop=provided.hop
     )
     assert quiet.hops == []
-    # hops that only rescale the horizon find the same basin again: the check stops after its 3
+    # hops that only rescale the horizon find the same basin again: the check stops after its 3.
+    # With the coarse solves' regularization cap this start ends at cost 4.7830 (548 iterations), a
+    # stationary point that the first rescaled hop leaves for 4.6622; with IPOPT's default 1e20 it
+    # reaches 4.6242 (667 iterations), where the rescaled hops stay: the rule needs a true optimum.
     spec = problem.initial_guess.random.model_copy(
         update={"hop_amplitudes": (1e-12, 1e-12), "hop_revolutions": 0}
     )
+    uncapped = problem.model_copy(deep=True)
+    uncapped.solver.options["max_hessian_perturbation"] = 1e20
     _, stuck = screen(
-        problem,
+        uncapped,
         task,
         [start, twin],
         schedule,
@@ -680,7 +685,8 @@ def test_the_starts_solve_with_their_own_options_and_the_hops_with_the_problems(
     monotone one) under the problem's own solver options, and ``random.max_iterations`` (200);
     the hops, which start near a dynamic path (with the adaptive barrier too, acrobot_large_strong's
     screening took 82 s against 30 s), keep the problem's options, at ``random.hop_iterations``
-    (150)."""
+    (150). Both take the coarse solves' cap on IPOPT's Hessian regularization
+    (``screening.COARSE_IPOPT_OPTIONS``) under the problem's own options, which win."""
     from planner.planning import screening
 
     seen = []
@@ -704,11 +710,16 @@ def test_the_starts_solve_with_their_own_options_and_the_hops_with_the_problems(
         "hops": 1,
     }
     screen(problem, task, provided.guesses[:1], schedule, overrides=overrides, hop=provided.hop)
-    assert seen == [({"mu_strategy": "adaptive"}, 200), ({}, 150)]
+    cap = screening.COARSE_IPOPT_OPTIONS
+    assert cap == {"max_hessian_perturbation": 1e8}
+    assert seen == [({**cap, "mu_strategy": "adaptive"}, 200), (cap, 150)]
     seen.clear()
-    own = Problem.from_text(MINIMAL + "solver: {options: {mu_strategy: monotone}}\n")
+    own = Problem.from_text(
+        MINIMAL + "solver: {options: {mu_strategy: monotone, max_hessian_perturbation: 1.0e+20}}\n"
+    )
     screen(own, task, provided.guesses[:1], schedule, overrides=overrides, hop=provided.hop)
-    assert seen == [({"mu_strategy": "monotone"}, 200), ({"mu_strategy": "monotone"}, 150)]
+    mine = {"mu_strategy": "monotone", "max_hessian_perturbation": 1e20}
+    assert seen == [(mine, 200), (mine, 150)]
 
 
 def test_robot_scaling_of_a_task_follows_its_present_torque_bound():

@@ -285,19 +285,6 @@ FRAGILITY_REFERENCE = {
 }
 
 
-# Where the search reaches the same T* but not within twice the iterations (issue 11 open on it):
-# the plan must still be solved at the same T* within 0.1 %; only the iteration count is an
-# expected failure. Not strict: the count follows chaotic coarse solves, whose paths can change
-# with a machine's rounding, so a run within twice the iterations passes instead of failing.
-ITERATIONS_MISSED = {
-    ("book_4_4_planar_pa3", 3): (
-        "4949 against 2 x 2095 iterations, same T* to 1e-9 s: the coarse passive-path solves are "
-        "chaotic at rounding level (Error_In_Step_Computation, Restoration_Failed; one start 248 -> "
-        "727 iterations), so 7 starts are screened before two agree instead of 3"
-    ),
-}
-
-
 def _iterations(result) -> int:
     """NLP iterations of a plan's search: its screened starts (if it screens) and its fine solves."""
     screened = sum(r["iterations"] for r in result.screening.rows) if result.screening else 0
@@ -322,6 +309,4 @@ def test_a_shipped_minimum_time_plan_does_not_hang_on_rounding(name, seed, reque
     assert perturbed.solved, perturbed.reason
     assert perturbed.trajectory.duration == pytest.approx(reference.trajectory.duration, rel=1e-3)
     iterations = (_iterations(perturbed), _iterations(reference))
-    if (name, seed) in ITERATIONS_MISSED and iterations[0] > 2 * iterations[1]:
-        pytest.xfail(f"{iterations}: {ITERATIONS_MISSED[(name, seed)]}")
     assert iterations[0] <= 2 * iterations[1], iterations

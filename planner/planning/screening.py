@@ -179,11 +179,25 @@ def _agreeing(found: list[tuple[float, OCPSolution, str]]) -> int:
     return sum(abs(c - best) <= 1e-3 * max(1.0, abs(best)) for c, _, _ in found)
 
 
+COARSE_IPOPT_OPTIONS: dict[str, float] = {"max_hessian_perturbation": 1e8}
+"""IPOPT options of every coarse solve (starts and hops), under the problem's own.
+
+``max_hessian_perturbation`` caps the regularization IPOPT adds to the Lagrangian's Hessian to
+correct its inertia (default 1e20). A coarse solve of a minimum-time problem can enter a region
+where the correction climbs to 1e16-1e19 while the dual infeasibility reaches 1e17: each
+iteration then factorizes the KKT matrix a dozen times or more (MUMPS reallocating its work
+space) for a step of about 1e-16 of the gradient. Capped, IPOPT goes to its restoration phase
+instead. Book 4.4's first start took 248 iterations in 8.1 s (its last solve 146 in 8.0 s, 55 ms
+each) before, 377 in 2.6 s (7 ms each) after; its three starts 25.3 -> 11.9 s, its plan 39.4 ->
+26.7 s, the same T* to 1e-9 s."""
+
+
 def coarse_problem(
     problem: Problem, intervals: int | None = None, spec: ScreeningSpec | None = None
 ) -> Problem:
     """The problem on the screening's transcription (its method, the screening's degree and
-    intervals or ``intervals``, its iteration limit, its brake relaxation, no mesh refinement);
+    intervals or ``intervals``, its iteration limit, its brake relaxation, no mesh refinement,
+    IPOPT's :data:`COARSE_IPOPT_OPTIONS` under the problem's own solver options);
     ``spec``: the screening settings (default: the problem's)."""
     spec = spec or problem.initial_guess.screening
     coarse = problem.model_copy(deep=True)
@@ -193,6 +207,8 @@ def coarse_problem(
     tr.mesh_refinement = None
     tr.brake_relaxation = max(tr.brake_relaxation, spec.brake_relaxation)
     coarse.solver.max_iterations = min(coarse.solver.max_iterations, spec.max_iterations)
+    if coarse.solver.name == "ipopt":
+        coarse.solver.options = {**COARSE_IPOPT_OPTIONS, **coarse.solver.options}
     return coarse
 
 
