@@ -13,8 +13,8 @@ os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 # left to run alone at the end; groups not listed follow in collection order. A stale figure
 # only costs wall time, never a result.
 GROUP_SECONDS = {
-    "test_swing_up-book_4_4_planar_pa3": 490,
     "test_closed_loop": 175,
+    "test_swing_up-book_4_4_planar_pa3": 180,
     "notebook-05_brakes_and_obstacles": 130,
     "test_brakes_planning": 100,
     "test_swing_up-nmpc_planar_paa": 85,
@@ -23,6 +23,7 @@ GROUP_SECONDS = {
     "zoo-acrobot_large_strong": 75,
     "zoo-acrobot_unit": 65,
     "test_obstacles": 60,
+    "test_book_controllers": 60,
     "zoo-acrobot_spong_weak": 60,
     "zoo-acrobot_large": 55,
     "notebook-02_closed_loop": 50,

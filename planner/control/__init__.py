@@ -6,9 +6,11 @@ from .feedforward import FeedforwardReplay, PDFeedforward, Zero
 from .lqr import LQR, TVLQR, equilibrium_input, linearization, lqr_gain
 from .nmpc import NMPC, NMPCOptions
 from .nmpc_sliding_mode import NMPCSlidingMode, NMPCSlidingModeOptions
+from .partition import PartitionSwingUp
 from .pfl import CollocatedPFL, NonCollocatedPFL, SlidingModeTracker
 from .pole_placement import PolePlacement
 from .staged import StagedLyapunov
+from .two_stage import TwoStageSwingUp
 
 
 def __getattr__(name: str):
@@ -41,9 +43,11 @@ __all__ = [
     "NMPCSlidingModeOptions",
     "NonCollocatedPFL",
     "PDFeedforward",
+    "PartitionSwingUp",
     "PolePlacement",
     "SlidingModeTracker",
     "StagedLyapunov",
+    "TwoStageSwingUp",
     "Zero",
     "equilibrium_input",
     "linearization",

@@ -81,7 +81,7 @@ class EnergySwingUp(Controller):
         )
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        robot, a = self.robot, self.a
+        robot = self.robot
         q, v = x[:2], x[2:]
         energy = robot.energy(q, v)
         if self.switched_at is None and self.attractive(x, energy):
@@ -90,13 +90,18 @@ class EnergySwingUp(Controller):
             u = self.balance(t, x)
             self.log.append(t, u=float(u[0]), mode="balance", energy=energy)
             return u
+        u = self.law(q, v, energy, self.gamma0 * (energy + self.E0 + self.eps))
+        self.log.append(t, u=float(u), mode="swing_up", energy=energy)
+        return np.array([u])
+
+    def law(self, q: np.ndarray, v: np.ndarray, energy: float, gamma: float) -> float:
+        """The swing-up torque [N m] at (q, v) with total energy ``energy`` [J] and damping
+        ``gamma`` (3.1: gamma0 (E + E0 + eps); book 3.4's reduced arm: a constant gamma_c)."""
+        robot, a = self.robot, self.a
         beta, dbeta, b = (np.asarray(m).ravel() for m in self._beta(q))
         beta = float(beta[0])
         beta_dot = float(dbeta @ v)
         f = pin.aba(robot.model, self._data, q, v, robot.passive_torque_numeric(q, v))
         ex = energy - self.E0
-        gamma = self.gamma0 * (energy + self.E0 + self.eps)
         numerator = -self.alpha2 * q[a] - beta * f[a] - 0.5 * beta_dot * v[a] - gamma * v[a]
-        u = numerator / (self.alpha1 * ex + beta * b[a])
-        self.log.append(t, u=float(u), mode="swing_up", energy=energy)
-        return np.array([u])
+        return float(numerator / (self.alpha1 * ex + beta * b[a]))
