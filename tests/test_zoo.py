@@ -35,7 +35,7 @@ ROBOTS = sorted(p.stem for p in ZOO.glob("*.yaml"))
 # the test says so. Issue 11 stays open on them.
 MISSED = {
     "pendubot_unit_weak": (
-        "cost 1.11 x reference (T 3.821 s vs 3.369 s, which 2 of 200 reference starts found; "
+        "cost 1.14 x reference (T 3.898 s vs 3.369 s, which 2 of 200 reference starts found; "
         "the random seeds 1 and 2 reach it)"
     ),
 }
