@@ -22,9 +22,9 @@ Xi(y) = min(mod(y, 2 pi), 2 pi - mod(y, 2 pi)); the first time the state is in i
 switches, once, to the balance law tau = -K wrap(x) (book (3.152): LQR with Q = I6, R = I2).
 
 ``wrap``: the angles x2, x3 in V and in the law as printed (False, the default), or wrapped into
-[-pi, pi) (True). As printed, the arm can settle folded at x2 near pi + 0.5 while the passive link
-spins (V's x2^2 / 2 term holds it there); wrapped, it stretches out. ``tests/test_partition.py``
-gives the numbers of both readings against the book's.
+[-pi, pi) (True). As printed, the arm can stay folded with x2 at 3.5-3.9 rad while the passive
+link spins (V's x2^2 / 2 term grows whichever way link 2 turns back); wrapped, it stretches out.
+``tests/test_book_controllers.py`` gives the numbers of both readings against the book's.
 """
 
 from __future__ import annotations

@@ -78,8 +78,7 @@ class TwoStageSwingUp(Controller):
         self.robot, self.v = robot, v
         self.folded = [j for j in range(n) if j not in (0, v)]
         folded_names = [names[j] for j in self.folded]
-        missing = sorted(set(folded_names) - set(gammas))
-        if missing or set(gammas) - set(folded_names):
+        if set(gammas) != set(folded_names):
             raise InputError(
                 f"two-stage control: gammas must name the folded joints {folded_names}, got {sorted(gammas)}"
             )

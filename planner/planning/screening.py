@@ -189,7 +189,10 @@ iteration then factorizes the KKT matrix a dozen times or more (MUMPS reallocati
 space) for a step of about 1e-16 of the gradient. Capped, IPOPT goes to its restoration phase
 instead. Book 4.4's first start took 248 iterations in 8.1 s (its last solve 146 in 8.0 s, 55 ms
 each) before, 377 in 2.6 s (7 ms each) after; its three starts 25.3 -> 11.9 s, its plan 39.4 ->
-26.7 s, the same T* to 1e-9 s."""
+26.7 s, the same T* to 1e-9 s. Over the robot zoo the plans keep their T* on 12 of 13 robots and
+the walls sum to 13 % less (README, Benchmarks). A capped solve can also end elsewhere: one Spong
+start of tests/test_search.py converges to cost 4.783 (a point its rescaled hops leave), against
+4.624 uncapped."""
 
 
 def coarse_problem(
