@@ -24,18 +24,12 @@ import tempfile
 import pinocchio as pin
 from _common import median_time, print_table
 
-ROBOTS = [
-    "spong_acrobot",
-    "book_acrobot_3_2",
-    "book_pendubot",
-    "planar_acrobot",
-    "planar_paa",
-    "seed003_arm",
-    "inertia_wheel_pendulum",
+EXTERNAL = [
     "example-robot-data:double_pendulum",
     "example-robot-data:ur5",
     "example-robot-data:panda",
 ]
+"""Robots from example-robot-data, after every built-in robot (``robots.BUILTIN``)."""
 N_MAP = 2000
 
 
@@ -46,7 +40,7 @@ def main() -> None:
     from planner.robots.check import random_states
 
     rows = []
-    for name in ROBOTS:
+    for name in [*robots.BUILTIN, *EXTERNAL]:
         cold = median_time(lambda: robots.load(name).casadi.forward_dynamics, 1)
         cached = median_time(lambda: robots.load(name).casadi.forward_dynamics, 5)
         robot = robots.load(name)

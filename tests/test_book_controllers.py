@@ -194,9 +194,7 @@ def test_book_3_4_case_1_two_stage_control_in_continuous_time():
     stage 2 starts at 18.116 s (the linear prediction 18.115 s at 1 ms samples; book 14.42 s),
     and the reduced arm's Lyapunov function V_a (3.192) falls through stage 2, but the arm is far
     from the attractive area at the book's switch to balance, 19.85 s (E - E0 = -109 J), and has
-    not reached it by 24 s. Under a 1 kHz zero-order hold stage 1 never ends: the folded joints
-    stall at about 1e-3 rad (the sampled law's error on their 1 rad/s dynamics), 100 times
-    the printed 1e-5."""
+    not reached it by 24 s."""
     name, gains, x0 = FOUR_LINK[1]
     robot = robots.load(name)
     ctrl = TwoStageSwingUp(robot, **gains)
