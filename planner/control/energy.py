@@ -94,6 +94,14 @@ class EnergySwingUp(Controller):
         self.log.append(t, u=float(u), mode="swing_up", energy=energy)
         return np.array([u])
 
+    def lyapunov(self, q: np.ndarray, v: np.ndarray, energy: float) -> float:
+        """V1 - Delta = 1/2 (alpha1 Ex^2 + alpha2 q_a^2 + beta(q) v_a^2) at (q, v) with total energy
+        ``energy`` [J]: the function the swing-up law makes fall (book (3.7); 3.4's V_a (3.192))."""
+        a = self.a
+        beta = float(np.asarray(self._beta(q)[0]).ravel()[0])
+        ex = energy - self.E0
+        return float(0.5 * (self.alpha1 * ex**2 + self.alpha2 * q[a] ** 2 + beta * v[a] ** 2))
+
     def law(self, q: np.ndarray, v: np.ndarray, energy: float, gamma: float) -> float:
         """The swing-up torque [N m] at (q, v) with total energy ``energy`` [J] and damping
         ``gamma`` (3.1: gamma0 (E + E0 + eps); book 3.4's reduced arm: a constant gamma_c)."""

@@ -115,11 +115,12 @@ class PartitionSwingUp(Controller):
             0.5 * (self.k1 * ex**2 + x[1] ** 2 + x[2] ** 2 + self.k2 * x[4] ** 2 + self.k3 * x[5] ** 2)
         )
 
-    def swing_up(self, x: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
-        """The swing-up torques [tau2, tau3] at x, and the law's denominators (Lambda, F1)."""
+    def swing_up(self, x: np.ndarray, energy: float | None = None) -> tuple[np.ndarray, dict[str, float]]:
+        """The swing-up torques [tau2, tau3] at x, and the law's denominators (Lambda, F1).
+        ``energy``: E(x) [J] where the caller has it."""
         robot = self.robot
         q, v = x[:3], x[3:]
-        ex = robot.energy(q, v) - self.E0
+        ex = (robot.energy(q, v) if energy is None else energy) - self.E0
         x = self._angles(x)
         f = robot.forward_dynamics_numeric(q, v, np.zeros(2))
         bc = np.linalg.solve(robot.mass_matrix_numeric(q), robot.B)
@@ -141,7 +142,7 @@ class PartitionSwingUp(Controller):
             u = self.balance(t, x)
             self.log.append(t, u=u.tolist(), mode="balance", energy=energy)
             return u
-        u, denominators = self.swing_up(x)
+        u, denominators = self.swing_up(x, energy)
         self.log.append(t, u=u.tolist(), mode="swing_up", energy=energy, **denominators)
         return u
 

@@ -58,7 +58,7 @@ class TwoStageSwingUp(Controller):
     ) -> None:
         super().__init__()
         n = robot.nq
-        passive = [j for j in range(n) if j not in set(int(i) for i in robot.actuated_v)]
+        passive = [int(j) for j in robot.passive_v]
         if n < 3 or len(passive) != 1 or robot.nv != n:
             raise InputError(
                 f"book 3.4's two-stage control needs an n >= 3 link arm with one passive joint, got {robot!r}"
@@ -85,7 +85,8 @@ class TwoStageSwingUp(Controller):
         self.gamma = np.array([float(gammas[name]) for name in folded_names])
         actuated = [int(i) for i in robot.actuated_v]
         self.u1_index = [actuated.index(j) for j in self.folded]
-        self.u2_index = actuated.index(v if i0 == 0 else 0)
+        self.u2_joint = v if i0 == 0 else 0
+        self.u2_index = actuated.index(self.u2_joint)
         self.reduced_robot = robot.locked(folded_names, 0.0)
         self.E0 = robot.energy(np.zeros(n), np.zeros(n)) if E0 is None else float(E0)
         self.reduced = EnergySwingUp(
@@ -119,12 +120,8 @@ class TwoStageSwingUp(Controller):
     def lyapunov(self, x: np.ndarray) -> float:
         """Book (3.192)'s V_a = mu1/2 Ez^2 + mu2/2 z_a^2 + 1/2 beta(z) z_(a+2)^2 of the reduced arm
         (a: its actuated joint), the function stage 2's swing-up makes fall."""
-        n, red = self.robot.nq, self.reduced
-        z = self.reduced_state(x)
-        ex = self.robot.energy(x[:n], x[n:]) - self.E0
-        beta = float(np.asarray(red._beta(z[:2])[0]).ravel()[0])
-        a = red.a
-        return float(0.5 * (red.alpha1 * ex**2 + red.alpha2 * z[a] ** 2 + beta * z[2 + a] ** 2))
+        n, z = self.robot.nq, self.reduced_state(x)
+        return self.reduced.lyapunov(z[:2], z[2:], self.robot.energy(x[:n], x[n:]))
 
     def folded_at_rest(self, x: np.ndarray) -> bool:
         """Book (3.166): every folded joint within rho_1k of 0 (on the circle) and rho_2k of rest."""
@@ -140,22 +137,26 @@ class TwoStageSwingUp(Controller):
         q, dq = x[:n], x[n:]
         Minv = np.linalg.inv(robot.mass_matrix_numeric(q))
         f = robot.forward_dynamics_numeric(q, dq, np.zeros(robot.nu))
-        u2_joint = int(robot.actuated_v[self.u2_index])
         B1 = Minv[np.ix_(k, k)]
-        B2 = Minv[k, u2_joint]
+        B2 = Minv[k, self.u2_joint]
         target = wrap_angles(q[k], len(k)) + self.gamma * dq[k] + f[k] + B2 * u2
         u = np.zeros(robot.nu)
         u[self.u1_index] = -np.linalg.solve(B1, target)
         u[self.u2_index] = u2
         return u
 
-    def update(self, t: float, x: np.ndarray) -> str:
-        """Make the switches the state x at time t [s] calls for (each once); the mode now."""
+    def _energy(self, x: np.ndarray) -> float:
+        n = self.robot.nq
+        return self.robot.energy(x[:n], x[n:])
+
+    def update(self, t: float, x: np.ndarray, energy: float | None = None) -> str:
+        """Make the switches the state x at time t [s] calls for (each once); the mode now.
+        ``energy``: E(x) [J] where the caller has it."""
         if self.stage2_at is None and self.folded_at_rest(x):
             self.stage2_at = t
         if self.stage2_at is not None and self.switched_at is None:
-            n = self.robot.nq
-            if self.reduced.attractive(self.reduced_state(x), self.robot.energy(x[:n], x[n:])):
+            energy = self._energy(x) if energy is None else energy
+            if self.reduced.attractive(self.reduced_state(x), energy):
                 self.switched_at = t
         return self.mode
 
@@ -166,26 +167,26 @@ class TwoStageSwingUp(Controller):
             return "stage1"
         return "swing_up" if self.switched_at is None else "balance"
 
-    def law(self, x: np.ndarray) -> np.ndarray:
+    def law(self, x: np.ndarray, energy: float | None = None) -> np.ndarray:
         """The torques of the present mode at x, with no switch: a state feedback that a
         continuous-time rollout may evaluate inside its steps (:meth:`Plant.rollout_feedback`
-        with :meth:`update` after each step)."""
+        with :meth:`update` after each step). ``energy``: E(x) [J] where the caller has it."""
         mode = self.mode
         if mode == "stage1":
             u2 = 0.0
         elif mode == "swing_up":
-            n = self.robot.nq
             z = self.reduced_state(x)
-            u2 = self.reduced.law(z[:2], z[2:], self.robot.energy(x[:n], x[n:]), self.gamma_c)
+            energy = self._energy(x) if energy is None else energy
+            u2 = self.reduced.law(z[:2], z[2:], energy, self.gamma_c)
         else:
             u2 = float(-(self.K @ wrap_angles(self.reduced_state(x), 2))[0])
         return self.torques(x, u2)
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        mode = self.update(t, x)
-        u = self.law(x)
-        n = self.robot.nq
-        self.log.append(t, u=u.tolist(), mode=mode, energy=self.robot.energy(x[:n], x[n:]))
+        energy = self._energy(x)
+        mode = self.update(t, x, energy)
+        u = self.law(x, energy)
+        self.log.append(t, u=u.tolist(), mode=mode, energy=energy)
         return u
 
 
