@@ -5,6 +5,8 @@ printed results."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -53,10 +55,14 @@ FOUR_LINK = {
 }
 
 
-def _flow_derivative(V, robot, x: np.ndarray, u: np.ndarray, h: float = 1e-6) -> float:
-    """dV/dt along x' = f(x, u) by a central difference (independent of the law's algebra)."""
+def _flow_derivative(V, robot, x: np.ndarray, u: np.ndarray, h: float = 1e-6, scaled: bool = False) -> float:
+    """dV/dt along x' = f(x, u) by a central difference (independent of the law's algebra);
+    ``scaled``: the step h / sqrt(max(1, |x'|)), for states where the law's torques are large
+    (the truncation error falls with the step, the rounding error grows as it shrinks)."""
     n = robot.nq
     xdot = np.concatenate([x[n:], robot.forward_dynamics_numeric(x[:n], x[n:], u)])
+    if scaled:
+        h = h / math.sqrt(max(1.0, float(np.max(np.abs(xdot)))))
     return (V(x + h * xdot) - V(x - h * xdot)) / (2 * h)
 
 
@@ -228,3 +234,81 @@ def test_the_book_controllers_refuse_arms_and_gains_they_do_not_fit():
     name, gains, _ = FOUR_LINK[2]
     with pytest.raises(InputError, match="the break joint is joint3"):
         TwoStageSwingUp(robots.load(name), **gains, break_joint="joint2")
+
+
+@pytest.mark.parametrize(
+    ("passive", "break_joint"), [(1, "joint3"), (2, None), (4, None)], ids=["p1-break3", "p2", "p4"]
+)
+def test_two_stage_folds_exactly_on_an_arm_the_book_does_not_have(passive, break_joint):
+    """The folding law (3.177) on a five-link vertical arm of uneven links (0.4-3 kg, 0.2-0.7 m,
+    off-centre COMs, built by ``serial_chain``), with joint 1, 2 or 4 passive (and break joint 3
+    where joint 1 is): x_k'' = -x_k - gamma_k x_k' for its three folded joints at 10 random
+    states and U2, to 1e-9 rad/s^2; the reduced arm is the two-link arm with them locked.
+    Damaged: gamma read for the wrong joints (reversed) misses by more than 1e-2."""
+    from planner.robot import Robot
+    from planner.robots import serial_chain
+
+    masses, lengths = [3.0, 0.4, 1.7, 0.9, 2.2], [0.7, 0.2, 0.5, 0.35, 0.6]
+    urdf = serial_chain(
+        5,
+        masses,
+        lengths,
+        [0.3 * L for L in lengths],
+        [m * L**2 / 10 for m, L in zip(masses, lengths, strict=True)],
+        passive=[passive],
+        name="five",
+    )
+    robot = Robot.from_urdf(urdf, gravity=9.81)
+    v = 2 if break_joint else passive - 1
+    folded = [j for j in range(5) if j not in (0, v)]
+    gammas = {f"joint{j + 1}": g for j, g in zip(folded, (0.7, 1.3, 2.1), strict=True)}
+    ctrl = TwoStageSwingUp(
+        robot, gammas=gammas, mu1=0.1, mu2=10.0, gamma_c=50.0, eta=1e4, break_joint=break_joint
+    )
+    assert ctrl.folded == folded and ctrl.reduced_robot.nq == 2
+    rng = np.random.default_rng(passive)
+    for _ in range(10):
+        x = rng.uniform(-1, 1, 10)
+        u = ctrl.torques(x, rng.uniform(-5, 5))
+        qdd = robot.forward_dynamics_numeric(x[:5], x[5:], u)
+        speeds = x[[5 + j for j in folded]]
+        np.testing.assert_allclose(qdd[folded], -x[folded] - ctrl.gamma * speeds, atol=1e-9)
+        assert np.max(np.abs(qdd[folded] + x[folded] + ctrl.gamma[::-1] * speeds)) > 1e-2
+
+
+def test_partition_swing_up_on_a_three_link_arm_of_other_masses():
+    """The partition law's Lyapunov identity (3.110) holds on a UTGR-shaped arm the book does not
+    have (links 0.5 / 2.0 / 4.0 kg, 0.6 / 0.3 / 0.25 m, COMs off centre, g = 9.81), at 20 random
+    states, to 1e-6 relative; the damaged tau3 (1 % larger) misses by more than 1e-3. One of the
+    states lies near the singularity F1 = 0 that the book's choice of k avoids (3.126): F1 =
+    -0.005 there, torques of 2379 / 571 N m, so the difference step is scaled by the flow's size."""
+    from planner.robot import Robot
+    from planner.robots import serial_chain
+
+    masses, lengths = [0.5, 2.0, 4.0], [0.6, 0.3, 0.25]
+    urdf = serial_chain(
+        3,
+        masses,
+        lengths,
+        [0.35 * L for L in lengths],
+        [m * L**2 / 12 for m, L in zip(masses, lengths, strict=True)],
+        passive=[1],
+        name="gymnast",
+    )
+    robot = Robot.from_urdf(urdf, gravity=9.81)
+    ctrl = PartitionSwingUp(robot, k1=0.02)
+    rng = np.random.default_rng(7)
+    worst = damaged = 0.0
+    denominators = []
+    for _ in range(20):
+        x = rng.uniform(-3, 3, 6)
+        u, d = ctrl.swing_up(x)
+        denominators.append(d["F1"])
+        want = -(ctrl.lambda2 * x[4] ** 2 + ctrl.lambda1 * x[5] ** 2)
+        got = _flow_derivative(ctrl.lyapunov, robot, x, u, scaled=True)
+        worst = max(worst, abs(got - want) / max(1.0, abs(want)))
+        bad = _flow_derivative(ctrl.lyapunov, robot, x, u * [1.0, 1.01], scaled=True)
+        damaged = max(damaged, abs(bad - want) / max(1.0, abs(want)))
+    assert worst < 1e-6
+    assert damaged > 1e-3
+    assert min(abs(f) for f in denominators) == pytest.approx(0.005, abs=5e-4)
