@@ -450,6 +450,17 @@ class Robot:
         return self.nq + self.nv
 
     @property
+    def revolute(self) -> np.ndarray:
+        """Per velocity coordinate: True for a revolute joint's angle [rad], False for a
+        prismatic joint's position [m] (Pinocchio's joint types, one coordinate each)."""
+        mask = np.zeros(self.nv, dtype=bool)
+        for joint in self.model.joints[1:]:
+            kind = joint.shortname()
+            if joint.nv == 1 and kind.startswith("JointModelR"):
+                mask[joint.idx_v] = True
+        return mask
+
+    @property
     def locked_joints(self) -> dict[str, float]:
         """Joints locked by :meth:`locked`, with their angles [rad]."""
         return dict(self._locked)

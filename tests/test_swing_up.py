@@ -46,6 +46,7 @@ FIXTURE_PROBLEM = {
     "book_3_1": "book_3_1_pendubot_swing_up",
     "book_4_4": "book_4_4_planar_pa3",
     "seed003_obstacles": "seed003_obstacles_min_time",
+    "seed001_ppr": "seed001_ppr_min_time",
 }
 
 
@@ -171,6 +172,7 @@ PUBLISHED = {
     "book_4_4_planar_pa3": {"final_time": (2.363, 5e-4)},
     "seed002_reorientation": {"cost": (0.384, 5e-4)},
     "seed003_obstacles_min_time": {"final_time": (1.6083, 5e-5)},
+    "seed001_ppr_min_time": {"final_time": (5.1176, 5e-5)},
 }
 
 
@@ -225,6 +227,11 @@ def book_4_4():
 @pytest.fixture(scope="module")
 def seed003_obstacles():
     return planned(problem("seed003_obstacles_min_time"))
+
+
+@pytest.fixture(scope="module")
+def seed001_ppr():
+    return planned(problem("seed001_ppr_min_time"))
 
 
 def test_seed003_obstacles_cost_time_and_keep_the_margin(seed003_obstacles):
@@ -282,6 +289,7 @@ FRAGILITY_REFERENCE = {
     "book_3_1_pendubot_swing_up": "book_3_1",
     "book_4_4_planar_pa3": "book_4_4",
     "seed003_obstacles_min_time": "seed003_obstacles",
+    "seed001_ppr_min_time": "seed001_ppr",
 }
 
 

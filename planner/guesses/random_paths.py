@@ -227,11 +227,13 @@ def hopper(task: TaskOCP, spec: RandomPathSpec) -> Callable[[Guess, int], Guess]
 
 
 def _turning_joints(task: TaskOCP) -> list[int]:
-    """The joints free to turn a revolution and back in a path: position bounds at least 4 pi
-    apart (unbounded: continuous joints, or +-pi URDF limits read as none)."""
+    """The revolute joints free to turn a revolution and back in a path: position bounds at least
+    4 pi apart (unbounded: continuous joints, or +-pi URDF limits read as none). A prismatic
+    joint never turns."""
     nq = task.robot.nq
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
-    return [j for j in range(nq) if upper[j] - lower[j] >= 4.0 * math.pi]
+    revolute = task.robot.revolute
+    return [j for j in range(nq) if revolute[j] and upper[j] - lower[j] >= 4.0 * math.pi]
 
 
 def provide(request: GuessRequest) -> Provided:

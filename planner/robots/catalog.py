@@ -41,6 +41,9 @@ class BuiltinRobot:
     """Horizontal plane (joint axes parallel to gravity) instead of vertical."""
     gravity: float
     """Gravity magnitude [m/s^2] the source uses (irrelevant for planar robots)."""
+    carriages: tuple[float, ...] = ()
+    """Masses [kg] of the prismatic x (and y) carriages under the links (see :func:`serial_chain`);
+    the joints count them first."""
 
     @property
     def urdf_file(self) -> str:
@@ -58,6 +61,7 @@ class BuiltinRobot:
             planar=self.planar,
             name=self.name,
             source=f"{self.source}. {self.description}",
+            carriages=self.carriages,
         )
 
     def book_coefficients(self, g: float | None = None) -> dict[str, float]:
@@ -203,6 +207,20 @@ BUILTIN: dict[str, BuiltinRobot] = {
             passive=(3,),
             planar=True,
             gravity=0.0,
+        ),
+        BuiltinRobot(
+            name="seed001_ppr",
+            description=(
+                "PPR arm in a horizontal plane: two actuated prismatic joints (x, then y, carriages of "
+                "1 kg), a passive revolute joint carrying a 1 kg link with its COM 1 m from the joint "
+                "(I3 = 0: the seed gives none; zero reproduces its printed chained-form states)"
+            ),
+            source="seed 001, section 2.2 (m1 = m2 = m3 = 1 kg, l = 1 m; I3 inferred)",
+            links=(Link(1.0, 1.0, 1.0, 0.0),),
+            passive=(3,),
+            planar=True,
+            gravity=0.0,
+            carriages=(1.0, 1.0),
         ),
         BuiltinRobot(
             name="inertia_wheel_pendulum",

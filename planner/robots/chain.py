@@ -1,7 +1,9 @@
-"""URDF writer for serial chains of rigid links (n-link Acrobots, Pendubots, PA^(n-1) arms)."""
+"""URDF writer for serial chains of rigid links (n-link Acrobots, Pendubots, PA^(n-1) arms), on a
+fixed base or on the prismatic carriages of a Cartesian base (seed 001's PPR arm)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from xml.sax.saxutils import escape
@@ -39,6 +41,7 @@ def serial_chain(
     source: str | None = None,
     effort_limits: Sequence[float] | float | None = None,
     path: str | Path | None = None,
+    carriages: Sequence[float] = (),
 ) -> str:
     """URDF text of an n-link serial chain of revolute joints, and optionally write it to ``path``.
 
@@ -72,24 +75,39 @@ def serial_chain(
         effort_limits: actuator effort limits [N m] written to the URDF (default: 0, meaning
             unspecified).
         path: if given, the URDF is also written there (atomically).
+        carriages: masses [kg] of one or two prismatic carriages under the chain (horizontal
+            plane only): the first moves along world x, the second (on the first) along world y,
+            as URDF ``prismatic`` joints without position limits. They take the first joint
+            names: with two carriages, ``joint1`` (x [m]), ``joint2`` (y [m]) and the revolute
+            joints from ``joint3``, and ``passive``, ``effort_limits`` (forces [N] for the
+            carriages) count all of them. On carriages the chain lies along +x at q = 0, so the
+            first link's angle is measured from the x axis (seed 001's PPR: COM of the link at
+            (x + Lc cos q3, y + Lc sin q3)).
     """
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise RobotError(f"serial_chain: n must be a positive integer, got {n!r}")
+    carriages = [float(m) for m in carriages]
+    if len(carriages) > 2 or any(not m > 0 for m in carriages):
+        raise RobotError(f"serial_chain: carriages must be one or two masses > 0 [kg], got {carriages}")
+    if carriages and not planar:
+        raise RobotError("serial_chain: carriages move in the horizontal plane: they need planar=True")
+    slides = len(carriages)
+    n_joints = n + slides
     masses = [float(m) for m in _as_list("masses", masses, n)]
     lengths = [float(v) for v in _as_list("lengths", lengths, n)]
     coms = [float(v) for v in _as_list("coms", coms, n)]
     inertias = _as_list("inertias", inertias, n)
     efforts = (
-        [0.0] * n
+        [0.0] * n_joints
         if effort_limits is None
-        else [float(e) for e in _as_list("effort_limits", effort_limits, n)]
+        else [float(e) for e in _as_list("effort_limits", effort_limits, n_joints)]
     )
     for label, values in (("masses", masses), ("lengths", lengths)):
         if any(v < 0 for v in values):
             raise RobotError(f"serial_chain: {label} must be >= 0, got {values}")
     if any(m <= 0 for m in masses):
         raise RobotError(f"serial_chain: masses must be > 0 [kg], got {masses}")
-    joint_names = [f"joint{i + 1}" for i in range(n)]
+    joint_names = [f"joint{i + 1}" for i in range(n_joints)]
     passive_names = set()
     for p in passive:
         pname = p if isinstance(p, str) else f"joint{int(p)}"
@@ -108,7 +126,12 @@ def serial_chain(
     lines.append(
         "  <!-- "
         + (
-            "Horizontal plane: joint axes +z, links along +y at q = 0."
+            (
+                f"Horizontal plane: {slides} prismatic carriage(s) along x, y, then joint axes +z, "
+                "links along +x at q = 0."
+                if slides
+                else "Horizontal plane: joint axes +z, links along +y at q = 0."
+            )
             if planar
             else "Vertical plane: joint axes +y, links along +z at q = 0 (straight up), gravity -z."
         )
@@ -118,16 +141,36 @@ def serial_chain(
     )
     lines.append('  <link name="base"/>')
     parent, offset = "base", 0.0
+    turn = f"0 0 {-math.pi / 2!r}"  # on carriages: the chain's +y turned onto the world's +x
+    for k, mass in enumerate(carriages):
+        lines += [
+            f'  <joint name="{joint_names[k]}" type="prismatic">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="carriage{k + 1}"/>',
+            '    <origin xyz="0 0 0" rpy="0 0 0"/>',
+            f'    <axis xyz="{("1 0 0", "0 1 0")[k]}"/>',
+            f'    <limit effort="{_fmt(efforts[k])}" velocity="0"/>',
+            "  </joint>",
+            f'  <link name="carriage{k + 1}">',
+            "    <inertial>",
+            '      <origin xyz="0 0 0" rpy="0 0 0"/>',
+            f'      <mass value="{_fmt(mass)}"/>',
+            '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+            "    </inertial>",
+            "  </link>",
+        ]
+        parent = f"carriage{k + 1}"
     for i in range(n):
+        j = i + slides
         inertia = inertias[i]
         ixx, iyy, izz = (float(inertia),) * 3 if np.ndim(inertia) == 0 else (float(v) for v in inertia)
         lines += [
-            f'  <joint name="{joint_names[i]}" type="continuous">',
+            f'  <joint name="{joint_names[j]}" type="continuous">',
             f'    <parent link="{parent}"/>',
             f'    <child link="link{i + 1}"/>',
-            f'    <origin xyz="{along(offset)}" rpy="0 0 0"/>',
+            f'    <origin xyz="{along(offset)}" rpy="{turn if slides and i == 0 else "0 0 0"}"/>',
             f'    <axis xyz="{axis}"/>',
-            f'    <limit effort="{_fmt(efforts[i])}" velocity="0"/>',
+            f'    <limit effort="{_fmt(efforts[j])}" velocity="0"/>',
             "  </joint>",
             f'  <link name="link{i + 1}">',
             "    <inertial>",

@@ -1,0 +1,238 @@
+"""Seed 001's PPR arm (issue 15): the built-in model against the seed's equations, the chained form
+and the geometric-phase method reproduced on the Pinocchio plant, and the minimum-time plan
+against an independent formulation and a momentum bound.
+
+The shipped problem's solve-and-check and fragility tests are in tests/test_swing_up.py.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from planner import robots
+from planner.control import GeometricPhasePPR
+from planner.errors import InputError
+from planner.planning import plan
+from planner.problem import Problem
+from planner.sim.simulate import simulate
+
+ROOT = Path(__file__).parents[1]
+START = np.array([0.0, 0.0, math.pi / 4, 0.0, 0.0, 0.0])
+GOAL = np.array([2.0, 2.0, math.pi / 6])
+MASSES = (1.0, 1.0, 1.0)  # m1, m2, m3 [kg]
+L, I3 = 1.0, 0.0  # joint to COM [m], inertia about the COM [kg m^2]
+
+
+def seed_equations(q, v, F, masses=MASSES, l=L, i3=I3):
+    """q'' of seed (2.22), written from the text (not from a URDF):
+    m_x x'' - m3 l th'' sin th - m3 l th'^2 cos th = F1,
+    m_y y'' + m3 l th'' cos th - m3 l th'^2 sin th = F2,
+    I th'' + m3 l y'' cos th - m3 l x'' sin th = 0,
+    m_x = m1 + m2 + m3, m_y = m2 + m3, I = I3 + m3 l^2. Works on numbers and on CasADi symbols."""
+    m1, m2, m3 = masses
+    th, dth = q[2], v[2]
+    s, c = (ca.sin(th), ca.cos(th)) if isinstance(th, ca.MX | ca.SX) else (math.sin(th), math.cos(th))
+    M = ca.vertcat(
+        ca.horzcat(m1 + m2 + m3, 0, -m3 * l * s),
+        ca.horzcat(0, m2 + m3, m3 * l * c),
+        ca.horzcat(-m3 * l * s, m3 * l * c, i3 + m3 * l**2),
+    )
+    rhs = ca.vertcat(F[0] + m3 * l * dth**2 * c, F[1] + m3 * l * dth**2 * s, 0)
+    return ca.solve(M, rhs)
+
+
+def test_the_built_in_ppr_is_the_seed_model():
+    """seed001_ppr's Pinocchio dynamics equal seed (2.22) at 50 random states and forces, to 1e-12
+    (relative). Damaged: the seed's equations with m3 = 1.01 kg miss by more than 1e-3."""
+    robot = robots.load("seed001_ppr")
+    assert robot.actuated == ["joint1", "joint2"] and list(robot.revolute) == [False, False, True]
+    rng = np.random.default_rng(1)
+    worst = damaged = 0.0
+    for _ in range(50):
+        q, v, F = rng.uniform(-3, 3, 3), rng.uniform(-2, 2, 3), rng.uniform(-1, 1, 2)
+        a = robot.forward_dynamics_numeric(q, v, F)
+        ref = np.asarray(seed_equations(q, v, F)).ravel()
+        worst = max(worst, float(np.max(np.abs(a - ref))) / max(1.0, float(np.max(np.abs(ref)))))
+        off = np.asarray(seed_equations(q, v, F, masses=(1.0, 1.0, 1.01))).ravel()
+        damaged = max(damaged, float(np.max(np.abs(a - off))))
+    assert worst < 1e-12, worst
+    assert damaged > 1e-3, damaged
+
+
+def test_the_chained_form_of_the_ppr():
+    """The controller's coordinates give the seed's transformed start (xi1, xi2, xi3) =
+    (-2.77, 0.27, -0.47) at the printed two decimals, and its forces realize the chained form:
+    with F = forces(x, u) on the Pinocchio plant, xi1'' = u1, xi2'' = u2 and xi3'' = xi2 u1 at 30
+    random states within |theta - theta_d| < 1.2 rad, to 1e-6 (central differences of the
+    coordinates along the flow). Damaged: the coordinates of a center of percussion 1 % off
+    break xi3'' = xi2 xi1'' by more than 1e-3."""
+    robot = robots.load("seed001_ppr")
+    law = GeometricPhasePPR(robot, GOAL)
+    xi, dxi = law.chained(START)
+    np.testing.assert_allclose(xi, [-2.77, 0.27, -0.47], atol=5e-3)
+    assert np.all(dxi == 0)
+    rng = np.random.default_rng(2)
+    h = 1e-5
+
+    def second_derivative(controller, x, F):
+        def step(sign):
+            q, v = x[:3], x[3:]
+            a = robot.forward_dynamics_numeric(q, v, F)
+            return np.concatenate([q + sign * h * v + 0.5 * h**2 * a, v + sign * h * a])
+
+        (_, d_plus), (_, d_minus) = controller.chained(step(1)), controller.chained(step(-1))
+        return (d_plus - d_minus) / (2 * h)
+
+    damaged_law = GeometricPhasePPR(robot, GOAL)
+    damaged_law.percussion *= 1.01
+    worst = damaged = 0.0
+    for _ in range(30):
+        q = np.concatenate([rng.uniform(-2, 2, 2), [GOAL[2] + rng.uniform(-1.2, 1.2)]])
+        x = np.concatenate([q, rng.uniform(-1, 1, 3)])
+        u = rng.uniform(-1, 1, 2)
+        dd = second_derivative(law, x, law.forces(x, u))
+        xi = law.chained(x)[0]
+        worst = max(worst, float(np.max(np.abs(dd - [u[0], u[1], xi[1] * u[0]]))))
+        # the chained form is the passive joint's equation: it holds in the true coordinates
+        # whatever the forces, and in coordinates of a misplaced center of percussion it fails
+        dd = second_derivative(damaged_law, x, law.forces(x, u))
+        damaged = max(damaged, abs(dd[2] - damaged_law.chained(x)[0][1] * dd[0]))
+    assert worst < 1e-6, worst
+    assert damaged > 1e-3, damaged
+
+
+def test_geometric_phase_reproduces_the_seed():
+    """Seed 001, 3.3.2 (k = 1, a = 1): the base variables reach the origin with xi3 = 0.27 and
+    (x, y) = (1.87, 2.23), theta = pi/6 (printed; ours to 5e-3 m), then the rectangle of
+    b = 0.27 drives xi3 to 0 and the arm to (2, 2, pi/6) at rest (5e-4 m, 1e-4 m/s). The seed
+    prints 4.52 s and 11.95 s for the two; our run on the Pinocchio plant (1 kHz, the exact
+    switching of the bang-bang law with a dead-beat landing; README's three decimals, 5e-4 s)
+    takes 4.366 s and 10.443 s, the ideal bang-bang times of the six
+    moves (2 sqrt(|dz| / k) each: 3.326 + 1.035 + 2 + 1.035 + 2 + 1.035 = 10.43 s, plus a sample
+    per move). The seed's extra 1.5 s is not in its text: its epsilon-band law, run here at
+    1 kHz without the dead-beat landing, spends 0.9 s more on the first move alone and never
+    ends the second (stated in the note). Peak forces of the run: |F1| 2.598 N, |F2| 1.464 N (the
+    bound of the minimum-time comparison below). Damaged: side a = 0.5 needs b = 0.54 and ends
+    later than 10.6 s."""
+    robot = robots.load("seed001_ppr")
+    law = GeometricPhasePPR(robot, GOAL)
+    run = simulate(robot, law, START, 12.0, plant_dt=1e-3, compiled=False)
+    assert run.ok
+    t, step = law.log.column("t"), law.log.column("step")
+    base_done = float(t[np.argmax(step >= 2)])
+    assert base_done == pytest.approx(4.366, abs=5e-4)
+    x_base = run.x[np.searchsorted(run.t, base_done)]
+    np.testing.assert_allclose(x_base[:3], [1.866, 2.232, math.pi / 6], atol=5e-4)  # README
+    np.testing.assert_allclose(x_base[:2], [1.87, 2.23], atol=5e-3)  # the seed's
+    assert law.loop_b == pytest.approx(0.27, abs=5e-3)
+    assert law.done_at == pytest.approx(10.443, abs=5e-4)
+    final = run.final_state
+    assert np.max(np.abs(final[:3] - GOAL)) < 5e-4 and np.max(np.abs(final[3:])) < 1e-4, final
+    peaks = np.max(np.abs(np.asarray(run.applied)), axis=0)
+    np.testing.assert_allclose(peaks, [2.598, 1.464], atol=5e-4)
+    wide = GeometricPhasePPR(robot, GOAL, side=0.5)
+    simulate(robot, wide, START, 12.0, plant_dt=1e-3, compiled=False)
+    assert wide.loop_b == pytest.approx(0.54, abs=0.01) and wide.done_at > 10.6
+
+
+def test_geometric_phase_refuses_what_is_not_a_ppr():
+    """Not a PPR arm, a passive joint with damping, a goal of two numbers: an InputError naming it."""
+    with pytest.raises(InputError, match="must be a PPR arm"):
+        GeometricPhasePPR(robots.load("spong_acrobot"), GOAL)
+    with pytest.raises(InputError, match="joint 'joint1' of robot 'seed002_3r' must slide along world x"):
+        GeometricPhasePPR(robots.load("seed002_3r"), GOAL)
+    with pytest.raises(InputError, match="no spring, damping"):
+        GeometricPhasePPR(robots.load("seed001_ppr", damping={"joint3": 0.1}), GOAL)
+    with pytest.raises(InputError, match="goal must be"):
+        GeometricPhasePPR(robots.load("seed001_ppr"), [2, 2])
+
+
+def independent_min_time(limits, N=120, starts=3, seed=0, masses=MASSES):
+    """Minimum of T + 1e-3 int (F1^2 + F2^2) dt for the shipped task on seed (2.22): a formulation
+    sharing nothing with the planner (no Pinocchio, no collocation: CasADi's Opti, RK4 multiple
+    shooting with N piecewise-constant forces, IPOPT), from ``starts`` random straight-line
+    guesses with horizons in 3-12 s. Returns (T, cost) of the best."""
+    rng = np.random.default_rng(seed)
+    best = (math.inf, math.inf)
+    xs, us = ca.SX.sym("x", 6), ca.SX.sym("u", 2)
+    f = ca.Function("f", [xs, us], [ca.vertcat(xs[3:], seed_equations(xs[:3], xs[3:], us, masses))])
+    for _ in range(starts):
+        opti = ca.Opti()
+        X, U, T = opti.variable(6, N + 1), opti.variable(2, N), opti.variable()
+        h = T / N
+
+        for k in range(N):
+            x, u = X[:, k], U[:, k]
+            k1 = f(x, u)
+            k2 = f(x + h / 2 * k1, u)
+            k3 = f(x + h / 2 * k2, u)
+            k4 = f(x + h * k3, u)
+            opti.subject_to(X[:, k + 1] == x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        opti.subject_to(X[:, 0] == START)
+        opti.subject_to(X[:, N] == np.concatenate([GOAL, np.zeros(3)]))
+        for i in range(2):
+            opti.subject_to(opti.bounded(-limits[i], U[i, :], limits[i]))
+        opti.subject_to(opti.bounded(0.5, T, 30.0))
+        cost = T + 1e-3 * h * ca.sumsqr(U)
+        opti.minimize(cost)
+        T0 = float(rng.uniform(3.0, 12.0))
+        s = np.linspace(0.0, 1.0, N + 1)
+        opti.set_initial(
+            X[:3, :], np.outer(START[:3], 1 - s) + np.outer(GOAL, s) + rng.normal(0, 0.3, (3, N + 1))
+        )
+        opti.set_initial(T, T0)
+        opti.solver(
+            "ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": 3000, "tol": 1e-9}
+        )
+        try:
+            sol = opti.solve()
+        except RuntimeError:
+            continue
+        if float(sol.value(cost)) < best[1]:
+            best = (float(sol.value(T)), float(sol.value(cost)))
+    return best
+
+
+# x: the whole arm's mass centre, pushed by F1 alone (3 kg); y: that of carriage 2 and the link,
+# pushed by F2 alone (2 kg); each moves rest to rest at most |F| / m: T >= 2 sqrt(d m / F)
+def momentum_bound(limits) -> float:
+    com_x = [q[0] + MASSES[2] * L * math.cos(q[2]) / 3.0 for q in (START, GOAL)]
+    com_y = [q[1] + MASSES[2] * L * math.sin(q[2]) / 2.0 for q in (START, GOAL)]
+    return max(
+        2.0 * math.sqrt(abs(com_x[1] - com_x[0]) * 3.0 / limits[0]),
+        2.0 * math.sqrt(abs(com_y[1] - com_y[0]) * 2.0 / limits[1]),
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "limits, expected",
+    [((1.0, 1.0), (5.1176, 4.963, 0.428)), ((2.598, 1.464), (3.4551, 3.219, 0.289))],
+    ids=["1N", "method-peaks"],
+)
+def test_minimum_time_beats_the_geometric_phase(limits, expected):
+    """The shipped minimal problem file (|F| <= 1 N), and the same task under the geometric-phase
+    run's own peak forces (2.598 / 1.464 N): the default pipeline's T* (solved, verified) at the
+    README's four decimals, within 0.02 % (README) of the independent formulation's best of 3
+    starts, which all reach it (seed (2.22), RK4 multiple shooting, 120 intervals), and above
+    the momentum bound (4.963 s and 3.219 s: no plan can beat it). Against the seed's
+    11.95 s, the ratios are 0.428 and 0.289 (README). Damaged: the independent formulation with
+    m3 = 1.1 kg is more than 0.5 % away."""
+    text = (ROOT / "problems" / "seed001_ppr_min_time.yaml").read_text()
+    bounds = f"joints: {{joint1: {{effort_limit: {limits[0]}}}, joint2: {{effort_limit: {limits[1]}}}}}"
+    result = plan(Problem.from_text(text.replace("all_joints: {effort_limit: 1.0}", bounds)))
+    assert result.solved, result.reason
+    T, (T_readme, bound, ratio) = result.trajectory.duration, expected
+    assert T == pytest.approx(T_readme, abs=5e-5)
+    reference, _ = independent_min_time(limits)
+    assert abs(T / reference - 1) < 2e-4, (T, reference)
+    assert momentum_bound(limits) == pytest.approx(bound, abs=5e-4) and T > bound
+    assert T / 11.95 == pytest.approx(ratio, abs=5e-4)
+    if limits == (1.0, 1.0):
+        heavier, _ = independent_min_time(limits, starts=1, masses=(1.0, 1.0, 1.1))
+        assert abs(T / heavier - 1) > 5e-3, (T, heavier)
