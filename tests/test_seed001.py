@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from planner import robots
+from planner import Robot, robots
 from planner.control import GeometricPhasePPR
 from planner.errors import InputError
 from planner.planning import plan
@@ -236,3 +236,67 @@ def test_minimum_time_beats_the_geometric_phase(limits, expected):
     if limits == (1.0, 1.0):
         heavier, _ = independent_min_time(limits, starts=1, masses=(1.0, 1.0, 1.1))
         assert abs(T / heavier - 1) > 5e-3, (T, heavier)
+
+
+def test_the_icebot_floats_with_the_seeds_momentum_map():
+    """seed001_icebot, three equal bars on a free-floating planar base (massless passive x, y
+    carriages and the passive angle theta of bar 1): with zero linear and angular momentum (the
+    passive rows of M v = 0), theta' = -(s1 psi1' + s2 psi2') where the seed prints
+    s2 = (4 + 3 cos psi2 + cos(psi1 + psi2)) / (16 + 6 cos psi1 + 6 cos psi2 + 2 cos(psi1 + psi2)):
+    ours at 20 random shapes to 1e-12, with J = m L^2/6 (the digest's inference). Damaged: uniform
+    rods (J = m L^2/12) miss by more than 1e-2. On the plant, a 2 s run under random torques from
+    rest keeps the mass centre at the origin to 1e-7 m and the momenta at zero to 1e-6 (RK4's
+    error at 1 ms). Damaged: a base that slides with damping (0.5 N s/m along x) drifts by more than 1e-3."""
+    rng = np.random.default_rng(3)
+
+    def s2_of(robot, psi):
+        M = robot.mass_matrix_numeric(np.concatenate([rng.uniform(-1, 1, 3), psi]))
+        return np.linalg.solve(M[:3, :3], M[:3, 3:])[2, 1]  # theta' = -s2 psi2'
+
+    icebot = robots.load("seed001_icebot")
+    assert icebot.actuated == ["joint4", "joint5"] and list(icebot.revolute) == [
+        False,
+        False,
+        True,
+        True,
+        True,
+    ]
+    rods = Robot.from_urdf(
+        robots.serial_chain(3, 1.0, 1.0, 0.5, 1 / 12, (1, 2, 3), True, carriages=(0.0, 0.0))
+    )
+    worst = damaged = 0.0
+    for _ in range(20):
+        p1, p2 = psi = rng.uniform(-math.pi, math.pi, 2)
+        printed = (4 + 3 * math.cos(p2) + math.cos(p1 + p2)) / (
+            16 + 6 * math.cos(p1) + 6 * math.cos(p2) + 2 * math.cos(p1 + p2)
+        )
+        worst = max(worst, abs(s2_of(icebot, psi) - printed))
+        damaged = max(damaged, abs(s2_of(rods, psi) - printed))
+    assert worst < 1e-12 and damaged > 1e-2, (worst, damaged)
+
+    class RandomTorques:
+        def reset(self, t0, x0):
+            pass
+
+        def __call__(self, t, x):
+            return np.array([3 * math.sin(2.1 * t + 0.4), -4 * math.cos(1.3 * t)])
+
+    x0 = np.array([0.5722850635415618, -1.0341266801762128, math.pi / 2, 1.0, 1.0, 0, 0, 0, 0, 0])
+
+    def drift(robot):
+        run = simulate(robot, RandomTorques(), x0, 2.0, plant_dt=1e-3, compiled=False)
+        worst_com = worst_momentum = 0.0
+        for x in run.x[::50]:
+            q, v = x[:5], x[5:]
+            theta = np.cumsum(q[2:])
+            ends = q[:2] + np.vstack([[0, 0], np.cumsum(np.c_[np.cos(theta), np.sin(theta)], axis=0)])
+            com = 0.5 * (ends[:-1] + ends[1:]).mean(axis=0)
+            worst_com = max(worst_com, float(np.max(np.abs(com))))
+            momentum = icebot.mass_matrix_numeric(q)[:3] @ v
+            worst_momentum = max(worst_momentum, float(np.max(np.abs(momentum))))
+        return worst_com, worst_momentum
+
+    com, momentum = drift(icebot)
+    assert com < 1e-7 and momentum < 1e-6, (com, momentum)
+    com, momentum = drift(robots.load("seed001_icebot", damping={"joint1": 0.5}))
+    assert com > 1e-3 and momentum > 1e-3, (com, momentum)

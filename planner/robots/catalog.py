@@ -223,6 +223,24 @@ BUILTIN: dict[str, BuiltinRobot] = {
             carriages=(1.0, 1.0),
         ),
         BuiltinRobot(
+            name="seed001_icebot",
+            description=(
+                "icebot: three equal bars (1 kg, 1 m, COM at the middle, J = m L^2/6) joined end to end "
+                "by two actuated revolute joints, floating freely in a horizontal plane: the free end "
+                "of bar 1 on massless passive x and y carriages, bar 1's angle a passive joint (the "
+                "seed's theta), then the joint angles psi1, psi2"
+            ),
+            source=(
+                "seed 001, section 3.2 (three equal bars; m = 1 kg and L = 1 m assumed, J = m L^2/6 "
+                "inferred: it gives the seed's momentum functions s1, s2)"
+            ),
+            links=(Link(1.0, 1.0, 0.5, 1.0 / 6.0),) * 3,
+            passive=(1, 2, 3),
+            planar=True,
+            gravity=0.0,
+            carriages=(0.0, 0.0),
+        ),
+        BuiltinRobot(
             name="inertia_wheel_pendulum",
             description=(
                 "inertia-wheel pendulum, vertical: a 0.2 kg, 0.3 m rod (passive joint 1) carrying "

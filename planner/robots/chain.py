@@ -76,7 +76,8 @@ def serial_chain(
             unspecified).
         path: if given, the URDF is also written there (atomically).
         carriages: masses [kg] of one or two prismatic carriages under the chain (horizontal
-            plane only): the first moves along world x, the second (on the first) along world y,
+            plane only; massless carriages with the first joint passive make a free-floating
+            planar base): the first moves along world x, the second (on the first) along world y,
             as URDF ``prismatic`` joints without position limits. They take the first joint
             names: with two carriages, ``joint1`` (x [m]), ``joint2`` (y [m]) and the revolute
             joints from ``joint3``, and ``passive``, ``effort_limits`` (forces [N] for the
@@ -87,8 +88,8 @@ def serial_chain(
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise RobotError(f"serial_chain: n must be a positive integer, got {n!r}")
     carriages = [float(m) for m in carriages]
-    if len(carriages) > 2 or any(not m > 0 for m in carriages):
-        raise RobotError(f"serial_chain: carriages must be one or two masses > 0 [kg], got {carriages}")
+    if len(carriages) > 2 or any(not m >= 0 for m in carriages):
+        raise RobotError(f"serial_chain: carriages must be one or two masses >= 0 [kg], got {carriages}")
     if carriages and not planar:
         raise RobotError("serial_chain: carriages move in the horizontal plane: they need planar=True")
     slides = len(carriages)

@@ -126,8 +126,13 @@ void NumericPlant::set_inertial_parameters(const Eigen::VectorXd& theta) {
   if (theta.size() != 10 * bodies) throw std::invalid_argument("theta: expected 10 values per body");
   for (Eigen::Index b = 0; b < bodies; ++b) {
     const Eigen::Matrix<double, 10, 1> p = theta.segment<10>(10 * b);
-    if (!(p[0] > 0)) throw std::invalid_argument("theta: every body mass must be positive");
-    model_.inertias[static_cast<pinocchio::JointIndex>(b + 1)] = pinocchio::Inertia::FromDynamicParameters(p);
+    auto& inertia = model_.inertias[static_cast<pinocchio::JointIndex>(b + 1)];
+    if (p.isZero(0.0)) {  // a massless body (a free-floating base's carriage): no inertia at all
+      inertia = pinocchio::Inertia::Zero();
+      continue;
+    }
+    if (!(p[0] > 0)) throw std::invalid_argument("theta: every body mass must be positive (or the body all zero)");
+    inertia = pinocchio::Inertia::FromDynamicParameters(p);
   }
 }
 
