@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from planner import Robot, robots
-from planner.control import GeometricPhasePPR
+from planner.control import GeometricPhaseIcebot, GeometricPhasePPR
 from planner.errors import InputError
 from planner.planning import plan
 from planner.problem import Problem
@@ -300,3 +300,60 @@ def test_the_icebot_floats_with_the_seeds_momentum_map():
     assert com < 1e-7 and momentum < 1e-6, (com, momentum)
     com, momentum = drift(robots.load("seed001_icebot", damping={"joint1": 0.5}))
     assert com > 1e-3 and momentum > 1e-3, (com, momentum)
+
+
+ICEBOT_START = np.array([0.5722850635415618, -1.0341266801762128, math.pi / 2, 1.0, 1.0, 0, 0, 0, 0, 0])
+"""Seed 001, 3.2.3: (psi1, psi2, theta) = (1, 1, pi/2) at rest, the mass centre at the origin (the
+base point A from the seed's formula)."""
+
+
+def test_icebot_geometric_phase_reproduces_the_seed():
+    """Seed 001, 3.2.3 (k = 5, psi_max = pi): the phase of the largest square is alpha(pi) = -1.46
+    rad and alpha(-pi) = 1.46 (printed; ours -1.4606, to 5e-3); the base variables reach the origin
+    with theta = 2.57 (printed: after 0.95 s, switching after 0.45 s; ours 0.896 s, the bang-bang's
+    2 sqrt(1/5) = 0.894 s plus two samples), the square of side pi brings theta to 1.11 (printed),
+    the second square starts at 7.603 s (printed: about 7.76 s) with side 2.79 (printed; ours
+    2.787) and ends at theta = 0 (within 1e-3 rad) after 13.833 s (the digest: roughly 14 s).
+    Peak torques of the run 2.142 / 2.144 N m. Times to 5e-4 s (README's three decimals).
+    Damaged: psi_max = 2.5 needs more squares and ends later than 15 s."""
+    robot = robots.load("seed001_icebot")
+    law = GeometricPhaseIcebot(robot)
+    assert law.alpha(math.pi) == pytest.approx(-1.46, abs=5e-3)
+    assert law.alpha(-math.pi) == pytest.approx(1.46, abs=5e-3)
+    run = simulate(robot, law, ICEBOT_START, 15.0, plant_dt=1e-3, compiled=False)
+    assert run.ok
+    t, step, theta = law.log.column("t"), law.log.column("step"), law.log.column("theta")
+    at = [int(np.argmax(step >= s)) for s in (1, 5)]
+    assert t[at[0]] == pytest.approx(0.896, abs=5e-4) and theta[at[0]] == pytest.approx(2.57, abs=5e-3)
+    assert t[at[1]] == pytest.approx(7.603, abs=5e-4) and theta[at[1]] == pytest.approx(1.11, abs=5e-3)
+    assert len(law.sides) == 2 and law.sides[0] == pytest.approx(math.pi)
+    assert law.sides[1] == pytest.approx(2.79, abs=5e-3)
+    assert law.done_at == pytest.approx(13.833, abs=5e-4)
+    assert abs(run.final_state[2]) < 1e-3 and np.max(np.abs(run.final_state[3:5])) < 1e-3
+    np.testing.assert_allclose(np.max(np.abs(np.asarray(run.applied)), axis=0), [2.142, 2.144], atol=5e-4)
+    short = GeometricPhaseIcebot(robot, side_limit=2.5)
+    simulate(robot, short, ICEBOT_START, 15.0, plant_dt=1e-3, compiled=False)
+    assert len(short.sides) > 2 and (short.done_at is None or short.done_at > 15.0)
+
+
+def test_icebot_torques_realize_the_joint_accelerations():
+    """The icebot law's torques give psi'' = u with the base free, at 20 random states, to 1e-9
+    (pin.aba on the plant's model). Damaged: ignoring the base's reaction (a_base = 0) misses by
+    more than 1e-2. Bad input: an InputError naming the robot."""
+    robot = robots.load("seed001_icebot")
+    law = GeometricPhaseIcebot(robot)
+    rng = np.random.default_rng(4)
+    worst = damaged = 0.0
+    for _ in range(20):
+        x, u = rng.uniform(-2, 2, 10), rng.uniform(-5, 5, 2)
+        tau = law.torques(x, u)
+        worst = max(worst, float(np.max(np.abs(robot.forward_dynamics_numeric(x[:5], x[5:], tau)[3:] - u))))
+        M = robot.mass_matrix_numeric(x[:5])
+        h = robot.inverse_dynamics_numeric(x[:5], x[5:], np.zeros(5))
+        naive = M[3:, 3:] @ u + h[3:]
+        damaged = max(
+            damaged, float(np.max(np.abs(robot.forward_dynamics_numeric(x[:5], x[5:], naive)[3:] - u)))
+        )
+    assert worst < 1e-9 and damaged > 1e-2, (worst, damaged)
+    with pytest.raises(InputError, match="robot 'seed001_ppr' must be an icebot"):
+        GeometricPhaseIcebot(robots.load("seed001_ppr"))

@@ -3,7 +3,7 @@
 from .base import Controller, ControllerLog
 from .energy import EnergySwingUp
 from .feedforward import FeedforwardReplay, PDFeedforward, Zero
-from .geometric_phase import GeometricPhasePPR
+from .geometric_phase import GeometricPhaseIcebot, GeometricPhasePPR
 from .lqr import LQR, TVLQR, equilibrium_input, linearization, lqr_gain
 from .nmpc import NMPC, NMPCOptions
 from .nmpc_sliding_mode import NMPCSlidingMode, NMPCSlidingModeOptions
@@ -39,6 +39,7 @@ __all__ = [
     "ControllerLog",
     "EnergySwingUp",
     "FeedforwardReplay",
+    "GeometricPhaseIcebot",
     "GeometricPhasePPR",
     "NMPCOptions",
     "NMPCSlidingMode",

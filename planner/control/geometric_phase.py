@@ -41,6 +41,24 @@ from .base import Controller
 _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
 
 
+def bang_bang(z: float, dz: float, target: float, k: float, h: float, switching: float) -> float:
+    """Section 3.1.1's time-optimal law for z'' = u, |u| <= k, to (target, 0): u = -k sign(s) off
+    the switching curve s = (z - target) + z'|z'| / (2 k) = 0, and within |s| < ``switching`` the
+    braking that lands on (target, 0) (-k sign(z') on the curve itself). Sampled with period h,
+    the last two samples are the dead-beat pair that lands exactly (the double integrator's
+    zero-order hold is exact); without it the sampled law chatters along the curve."""
+    e = z - target
+    # dead-beat in two samples: e + 2 h dz + h^2 (3 u0 + u1) / 2 = 0 and dz + h (u0 + u1) = 0
+    u0 = -(e / h**2 + 1.5 * dz / h)
+    u1 = -dz / h - u0
+    if abs(u0) <= k and abs(u1) <= k:
+        return u0
+    s = e + dz * abs(dz) / (2.0 * k)
+    if abs(s) > switching or e == 0.0:
+        return -k * math.copysign(1.0, s)
+    return float(np.clip(dz * dz / (2.0 * e), -k, k))
+
+
 class GeometricPhasePPR(Controller):
     """Seed 001's geometric-phase rest-to-rest control of a PPR arm (see the module docstring).
 
@@ -125,22 +143,6 @@ class GeometricPhasePPR(Controller):
         self.moves: list[tuple[int, float]] = [(0, 0.0), (1, 0.0)]  # (base variable, target)
         self.step, self.loop_b, self.done_at = 0, None, None
 
-    def _bang_bang(self, z: float, dz: float, target: float) -> float:
-        """Section 3.1.1's law for z'' = u, |u| <= k_u: u = -k_u sign(s) off the switching curve,
-        and on it (|s| < ``switching``) the braking that lands on (target, 0), which is -k_u
-        sign(z') on the curve itself. Sampled with period h, the last two samples are the
-        dead-beat pair that lands exactly (the double integrator's zero-order hold is exact)."""
-        k, h, e = self.gain, self.period, z - target
-        # dead-beat in two samples: e + 2 h dz + h^2 (3 u0 + u1) / 2 = 0 and dz + h (u0 + u1) = 0
-        u0 = -(e / h**2 + 1.5 * dz / h)
-        u1 = -dz / h - u0
-        if abs(u0) <= k and abs(u1) <= k:
-            return u0
-        s = e + dz * abs(dz) / (2.0 * k)
-        if abs(s) > self.switching or e == 0.0:
-            return -k * math.copysign(1.0, s)
-        return float(np.clip(dz * dz / (2.0 * e), -k, k))
-
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         xi, dxi = self.chained(x)
         u = np.zeros(2)
@@ -153,7 +155,7 @@ class GeometricPhasePPR(Controller):
                     self.loop_b = xi[2] / a
                     self.moves += [(0, a), (1, self.loop_b), (0, 0.0), (1, 0.0)]
                 continue
-            u[var] = self._bang_bang(xi[var], dxi[var], target)
+            u[var] = bang_bang(xi[var], dxi[var], target, self.gain, self.period, self.switching)
             break
         else:
             if self.done_at is None:
@@ -200,3 +202,148 @@ def _ppr_geometry(robot: Robot) -> tuple[float, float]:
         raise InputError(f"geometric phase: the link of joint '{joint}' has its COM on the joint axis")
     about_joint = inertia.inertia[2, 2] + inertia.mass * (inertia.lever[0] ** 2 + inertia.lever[1] ** 2)
     return float(about_joint / (inertia.mass * lever)), float(math.atan2(com[1], com[0]))
+
+
+class GeometricPhaseIcebot(Controller):
+    """Seed 001's geometric-phase control of the icebot (section 3.2): three bars floating freely
+    in the plane with zero momentum, joints psi1, psi2 actuated, the first bar's angle theta the
+    fiber variable, theta' = g(psi) . psi' (``g``: the passive rows of M v = 0 solved for theta').
+
+    The base variables psi follow psi'' = u with |u_i| <= ``gain`` (the torques are the inverse
+    dynamics of that acceleration with the passive joints free): first both go to the goal's
+    shape at once (bang-bang, section 3.1.1), then squares (0, 0) -> (z, 0) -> (z, z) -> (0, z) ->
+    (0, 0) about the goal's shape, one joint at a time, each turning theta by its geometric phase
+    alpha(z), the loop integral of g . d psi (:meth:`alpha`). A square of side z = alpha^-1(delta)
+    brings theta to the goal when |delta| <= alpha's range within |z| <= ``side_limit``; otherwise
+    a square of the largest side goes first.
+
+    Args:
+        robot: five joints: passive x, y carriages and theta (a free-floating planar base), then
+            the two actuated joint angles (``seed001_icebot``).
+        goal: (psi1, psi2, theta) [rad], reached at rest.
+        gain: the bound on the joint accelerations psi'' [rad/s^2] (the seed: 5).
+        side_limit: the largest square side [rad] (the seed's psi_max = pi).
+        switching, tolerance, period: as for :class:`GeometricPhasePPR`.
+        angle_tolerance: no further square once |theta - theta_d| is below it [rad]: the phase of
+            a small square grows as its area, so a square for an error of the moves' own size
+            (1e-4 rad after the seed's two squares) is ill-conditioned and adds more than it takes.
+    """
+
+    name = "geometric_phase"
+
+    def __init__(
+        self,
+        robot: Robot,
+        goal=(0.0, 0.0, 0.0),
+        *,
+        gain: float = 5.0,
+        side_limit: float = math.pi,
+        switching: float = 1e-3,
+        tolerance: float = 1e-4,
+        period: float = 1e-3,
+        angle_tolerance: float = 1e-3,
+    ) -> None:
+        super().__init__()
+        floating = robot.nq == robot.nv == 5 and list(robot.revolute) == [False, False, True, True, True]
+        if not floating or list(robot.actuated_v) != [3, 4]:
+            raise InputError(
+                f"geometric phase: robot '{robot.name}' must be an icebot (passive x, y carriages and "
+                f"angle, then two actuated revolute joints), got nq = {robot.nq}, actuated joints "
+                f"{robot.actuated}"
+            )
+        goal = np.asarray(goal, dtype=float)
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise InputError(f"geometric phase: goal must be (psi1, psi2, theta) [rad], got {goal!r}")
+        for label, value in (
+            ("gain", gain),
+            ("side_limit", side_limit),
+            ("switching", switching),
+            ("tolerance", tolerance),
+            ("period", period),
+            ("angle_tolerance", angle_tolerance),
+        ):
+            if not value > 0:
+                raise InputError(f"geometric phase: {label} must be > 0, got {value}")
+        self.robot, self.goal = robot, goal
+        self.gain, self.side_limit = float(gain), float(side_limit)
+        self.switching, self.tolerance, self.period = float(switching), float(tolerance), float(period)
+        self.angle_tolerance = float(angle_tolerance)
+        nodes, weights = np.polynomial.legendre.leggauss(24)
+        self._nodes, self._weights = 0.5 * (nodes + 1.0), 0.5 * weights  # on [0, 1]
+        self.reset(0.0, np.zeros(10))
+
+    def g(self, psi) -> np.ndarray:
+        """theta' per psi' at shape ``psi`` with zero momentum: the row of theta in
+        -M_pp^-1 M_pa (independent of the base's position and angle)."""
+        M = self.robot.mass_matrix_numeric(np.concatenate([np.zeros(3), np.asarray(psi, dtype=float)]))
+        return -np.linalg.solve(M[:3, :3], M[:3, 3:])[2]
+
+    def _along(self, start, end) -> float:
+        """The integral of g . d psi along the segment from ``start`` to ``end`` (Gauss-Legendre)."""
+        start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+        d = end - start
+        return float(
+            sum(w * self.g(start + s * d) @ d for s, w in zip(self._nodes, self._weights, strict=True))
+        )
+
+    def alpha(self, z: float) -> float:
+        """The geometric phase [rad] of the square of side ``z`` [rad] about the goal's shape."""
+        c = self.goal[:2]
+        corners = [c, c + [z, 0.0], c + [z, z], c + [0.0, z], c]
+        return sum(self._along(a, b) for a, b in zip(corners[:-1], corners[1:], strict=True))
+
+    def side_for(self, delta: float) -> float:
+        """The square side z [rad], |z| <= ``side_limit``, whose phase is ``delta`` [rad], or the
+        largest square turning the same way where no square reaches it."""
+        from scipy.optimize import brentq
+
+        ends = {z: self.alpha(z) for z in (-self.side_limit, self.side_limit)}
+        z_far = max(ends, key=lambda z: ends[z] * delta)  # the side whose phase has delta's sign
+        if abs(delta) >= abs(ends[z_far]):
+            return z_far
+        return float(brentq(lambda z: self.alpha(z) - delta, 0.0, z_far, xtol=1e-12))
+
+    def torques(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Joint torques [N m] that give psi'' = ``u`` at state ``x``, the base free."""
+        q, v = np.asarray(x[:5], dtype=float), np.asarray(x[5:], dtype=float)
+        M = self.robot.mass_matrix_numeric(q)
+        h = self.robot.inverse_dynamics_numeric(q, v, np.zeros(5)) - self.robot.passive_torque_numeric(q, v)
+        a_base = -np.linalg.solve(M[:3, :3], M[:3, 3:] @ u + h[:3])
+        return M[3:, :3] @ a_base + M[3:, 3:] @ u + h[3:]
+
+    def reset(self, t0: float, x0: np.ndarray) -> None:
+        super().reset(t0, x0)
+        c = self.goal[:2]
+        self.moves: list[tuple[tuple[int, ...], tuple[float, ...]]] = [((0, 1), (c[0], c[1]))]
+        self.step, self.sides, self.done_at = 0, [], None
+
+    def _plan_square(self, theta: float) -> None:
+        delta = self.goal[2] - theta
+        if abs(delta) < self.angle_tolerance:
+            return
+        z = self.side_for(delta)
+        c = self.goal[:2]
+        self.sides.append(z)
+        self.moves += [((0,), (c[0] + z,)), ((1,), (c[1] + z,)), ((0,), (c[0],)), ((1,), (c[1],))]
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        psi, dpsi, theta = np.asarray(x[3:5], dtype=float), np.asarray(x[8:10], dtype=float), float(x[2])
+        u = np.zeros(2)
+        while self.step < len(self.moves):
+            joints, targets = self.moves[self.step]
+            if all(
+                abs(psi[j] - z) < self.tolerance and abs(dpsi[j]) < self.tolerance
+                for j, z in zip(joints, targets, strict=True)
+            ):
+                self.step += 1
+                if self.step == len(self.moves):  # at the goal's shape: another square if theta is off
+                    self._plan_square(theta)
+                continue
+            for j, z in zip(joints, targets, strict=True):
+                u[j] = bang_bang(psi[j], dpsi[j], z, self.gain, self.period, self.switching)
+            break
+        else:
+            if self.done_at is None:
+                self.done_at = float(t)
+        self.log.append(t, step=self.step, u1=u[0], u2=u[1], theta=theta)
+        return self.torques(x, u)
