@@ -52,6 +52,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/zoo.py
 	$(PY) benchmarks/obstacles.py
 	$(PY) benchmarks/brakes.py
+	$(PY) benchmarks/seed001.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

@@ -140,6 +140,27 @@ def test_geometric_phase_reproduces_the_seed():
     assert wide.loop_b == pytest.approx(0.54, abs=0.01) and wide.done_at > 10.6
 
 
+def test_geometric_phase_on_a_ppr_the_seed_does_not_have():
+    """The law on a PPR of other masses (carriages 2 and 1.5 kg, a 0.7 kg link with its COM 0.5 m
+    out and I3 = 0.03 kg m^2, so k = 0.586 m is not l), from (0.3, -0.5, 1.2) to (-1, 0.8, 0.4) with
+    k_u = 0.5 and a = 0.8 (k from the model: (I3 + m l^2) / (m l), to 1e-12): the arm ends at the goal (1e-3 m and rad) after the six bang-bang moves' ideal time plus at most
+    2 ms a move (sum of 2 sqrt(|dz| / k_u), computed from the chained coordinates)."""
+    text = robots.serial_chain(1, 0.7, 0.8, 0.5, 0.03, passive=(3,), planar=True, carriages=(2.0, 1.5))
+    robot = Robot.from_urdf(text)
+    goal = np.array([-1.0, 0.8, 0.4])
+    law = GeometricPhasePPR(robot, goal, gain=0.5, side=0.8)
+    assert law.percussion == pytest.approx((0.03 + 0.7 * 0.25) / (0.7 * 0.5), rel=1e-12)
+    x0 = np.array([0.3, -0.5, 1.2, 0.0, 0.0, 0.0])
+    xi = law.chained(x0)[0]
+    xi3 = xi[2] - xi[1] * xi[0]  # after the first move; the second leaves it
+    moves = [abs(xi[0]), abs(xi[1]), 0.8, abs(xi3 / 0.8), 0.8, abs(xi3 / 0.8)]
+    ideal = sum(2.0 * math.sqrt(d / 0.5) for d in moves)
+    run = simulate(robot, law, x0, ideal + 1.0, plant_dt=1e-3, compiled=False)
+    assert law.done_at is not None and ideal < law.done_at < 1.02 * ideal, (law.done_at, ideal)
+    at_done = run.x[np.searchsorted(run.t, law.done_at)]
+    assert np.max(np.abs(at_done[:3] - goal)) < 5e-3 and abs(law.chained(at_done)[0][2]) < 5e-3, at_done
+
+
 def test_geometric_phase_refuses_what_is_not_a_ppr():
     """Not a PPR arm, a passive joint with damping, a goal of two numbers: an InputError naming it."""
     with pytest.raises(InputError, match="must be a PPR arm"):

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <robot name="seed001_icebot">
-  <!-- Source: seed 001, section 3.2 (three equal bars; m = 1 kg and L = 1 m assumed, J = m L^2/6 inferred: it gives the seed's momentum functions s1, s2). icebot: three equal bars (1 kg, 1 m, COM at the middle, J = m L^2/6) joined end to end by two actuated revolute joints, floating freely in a horizontal plane: the free end of bar 1 on massless passive x and y carriages, bar 1's angle a passive joint (the seed's theta), then the joint angles psi1, psi2 -->
+  <!-- Source: seed 001, section 3.2 (three equal bars; m = 1 kg and L = 1 m assumed, J = m L^2/6 inferred: it gives the seed's momentum function s2). icebot: three equal bars (1 kg, 1 m, COM at the middle, J = m L^2/6) joined end to end by two actuated revolute joints, floating freely in a horizontal plane: the free end of bar 1 on massless passive x and y carriages, bar 1's angle a passive joint (the seed's theta), then the joint angles psi1, psi2 -->
   <!-- Horizontal plane: 2 prismatic carriage(s) along x, y, then joint axes +z, links along +x at q = 0. Passive joints: joint1, joint2, joint3. -->
   <link name="base"/>
   <joint name="joint1" type="prismatic">

@@ -1,6 +1,9 @@
-"""Seed 001's geometric-phase control of the PPR arm: the chained form, bang-bang moves of its base
-variables, and a rectangle loop whose geometric phase drives the fiber variable to zero.
+"""Seed 001's geometric-phase control (its chapter 3): bang-bang moves of the base variables, then
+closed loops in their plane whose geometric phase drives the fiber variable to its goal. For the
+PPR arm (:class:`GeometricPhasePPR`) through the chained form, for the icebot
+(:class:`GeometricPhaseIcebot`) through its zero-momentum map; both share :func:`bang_bang`.
 
+**PPR.**
 The arm: joints x and y prismatic and actuated (forces F1, F2), joint theta revolute and passive,
 in a horizontal plane. With k = I / (m3 l) (I the link's inertia about its joint, l the joint to
 COM distance) the point P = (x, y) + k (cos theta, sin theta), the link's center of percussion,
@@ -25,7 +28,7 @@ w = xi3' - xi2 xi1' stays zero:
 The forces are the inverse of the input transformation: the commanded u gives theta'' and P'',
 hence (x'', y'', theta''), and F = the actuated rows of the robot's inverse dynamics (its passive
 row is zero by construction). The seed uses k_u = 1, a = 1 and reports xi3 = 0 after 11.95 s;
-``tests/test_seed001.py`` gives our numbers.
+``tests/test_seed001.py`` gives our numbers, and the icebot's.
 """
 
 from __future__ import annotations

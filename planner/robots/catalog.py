@@ -232,7 +232,7 @@ BUILTIN: dict[str, BuiltinRobot] = {
             ),
             source=(
                 "seed 001, section 3.2 (three equal bars; m = 1 kg and L = 1 m assumed, J = m L^2/6 "
-                "inferred: it gives the seed's momentum functions s1, s2)"
+                "inferred: it gives the seed's momentum function s2)"
             ),
             links=(Link(1.0, 1.0, 0.5, 1.0 / 6.0),) * 3,
             passive=(1, 2, 3),
