@@ -967,10 +967,18 @@ class OutputSpec(StrictModel):
 
 # ---------------------------------------------------------------------------- closed loop
 class TVLQRSpec(StrictModel):
-    Q: list[Number] | Number = Field(
-        [100.0, 100.0, 10.0, 10.0], description="state weights, diagonal [1/rad^2, 1/(rad/s)^2]"
+    Q: list[Number] | Number | None = Field(
+        None,
+        description=(
+            "state weights, diagonal [1/rad^2, 1/(rad/s)^2] (default: 100 on every position, 10 on "
+            "every velocity)"
+        ),
     )
     R: list[Number] | Number = Field(0.1, description="torque weights, diagonal [1/(N m)^2]")
+
+    def state_weights(self, nq: int) -> list[float] | float:
+        """Q as given, else the default for a robot of ``nq`` positions (and as many velocities)."""
+        return [100.0] * nq + [10.0] * nq if self.Q is None else self.Q
 
 
 class PDSpec(StrictModel):

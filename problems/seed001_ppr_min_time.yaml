@@ -16,3 +16,10 @@ task:
   final: {q: [2, 2, pi/6], v: 0}
 objective: {time: 1.0, effort: 1.0e-3}
 horizon: {T: free}
+verify:
+  # the plan at 80 % of the force bound, tracked by TVLQR (its default weights: 100 on every
+  # position, 10 on every velocity), nominal and with every mass and inertia +-10 %
+  controllers: [tvlqr]
+  plan_torque_fraction: 0.8
+  duration: 8.0
+  cases: [nominal, params_10]

@@ -42,7 +42,9 @@ def _nmpc(robot: Robot, reference, spec: VerifySpec) -> Controller:
 
 
 FACTORIES: dict[str, Factory] = {
-    "tvlqr": lambda robot, ref, spec: control.TVLQR(robot, ref, Q=spec.tvlqr.Q, R=spec.tvlqr.R),
+    "tvlqr": lambda robot, ref, spec: control.TVLQR(
+        robot, ref, Q=spec.tvlqr.state_weights(robot.nq), R=spec.tvlqr.R
+    ),
     "pd": lambda robot, ref, spec: control.PDFeedforward(ref, robot.actuated_v, spec.pd.kp, spec.pd.kd),
     "feedforward": lambda robot, ref, spec: control.FeedforwardReplay(ref),
     "collocated_pfl": lambda robot, ref, spec: control.CollocatedPFL(robot, ref, spec.pfl.kp, spec.pfl.kd),

@@ -125,7 +125,9 @@ def run_study(
         if limits is None:
             controller = make_controller(name, robot, reference, spec)
         else:
-            controller = BrakeTVLQR(robot, reference, limits, Q=spec.tvlqr.Q, R=spec.tvlqr.R)
+            controller = BrakeTVLQR(
+                robot, reference, limits, Q=spec.tvlqr.state_weights(robot.nq), R=spec.tvlqr.R
+            )
         for case in cases:
             result, wall = _simulate_case(robot, controller, x0, duration, spec, case, limits)
             s = scores_of(result, robot, x_goal)
