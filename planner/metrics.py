@@ -10,7 +10,8 @@
 - the RealAI score (their version 1): success (1 - sum_i w_i c_i / n_i) with their weights and
   normalizations (below).
 
-Plus: the final state error |wrap(x_end - x_goal)| and the settling time into a tolerance.
+Plus: the final state error |wrap(x_end - x_goal)| (revolute angles wrapped) and the settling time
+into a tolerance.
 Sums use left endpoints, as theirs do. :func:`timing_summary` gives the solve-time statistics of
 an online controller's log (NMPC).
 """
@@ -121,7 +122,8 @@ def scores(
         u = u.T
     nq = robot.nq
     x_goal = np.zeros(robot.nx) if x_goal is None else np.asarray(x_goal, dtype=float)
-    errors = np.linalg.norm(np.array([wrap_angles(xi - x_goal, nq) for xi in x]), axis=1)
+    angular = robot.angular_states  # a prismatic joint's error is metres: never wrapped
+    errors = np.linalg.norm(np.array([wrap_angles(xi - x_goal, nq, angular) for xi in x]), axis=1)
     dt = np.diff(t)
     v = x[:, nq:]
     su = swingup_time(robot, t, x, frame, height)

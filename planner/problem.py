@@ -384,10 +384,13 @@ class LinkGeometrySpec(StrictModel):
     """How one link is seen by the obstacles: a capsule (a segment with a radius)."""
 
     radius: Number | None = Field(
-        None, gt=0, description="capsule radius (default: the URDF's collision geometry, else scene.link_radius) [m]"
+        None,
+        gt=0,
+        description="capsule radius (default: the URDF's collision geometry, else scene.link_radius) [m]",
     )
     segment: list[list[Number]] | None = Field(
-        None, description="the capsule's axis, two points (x, y, z) in the link's frame (default: see scene) [m]"
+        None,
+        description="the capsule's axis, two points (x, y, z) in the link's frame (default: see scene) [m]",
     )
     collide: bool = Field(True, description="false: this link is not checked against the obstacles [-]")
 
@@ -414,13 +417,13 @@ class SceneSpec(StrictModel):
     ``cuboid`` are in world coordinates, for any robot."""
 
     obstacles: list[ObstacleSpec] = Field(default_factory=list, description="obstacles [-]")
-    margin: Number = Field(
-        0.01, ge=0, description="clearance required at every collocation point [m]"
-    )
+    margin: Number = Field(0.01, ge=0, description="clearance required at every collocation point [m]")
     link_radius: Number = Field(
         0.02, gt=0, description="capsule radius of links without collision geometry [m]"
     )
-    links: dict[str, LinkGeometrySpec] = Field(default_factory=dict, description="per-link geometry by link name")
+    links: dict[str, LinkGeometrySpec] = Field(
+        default_factory=dict, description="per-link geometry by link name"
+    )
 
     def obstacle_label(self, i: int) -> str:
         """How messages name obstacle i: its field path, type and name."""
@@ -1098,10 +1101,50 @@ ControllerName = Literal[
     "energy",
     "nmpc",
     "nmpc_ftsm",
+    "geometric_phase",
+    "partition",
 ]
 CaseSet = Literal[
     "nominal", "book_3_2", "book_3_2_parts", "params_10", "params_20", "delays", "impulse", "book_4_6"
 ]
+
+
+class GeometricPhaseSpec(StrictModel):
+    """Seed 001's geometric-phase rest-to-rest control (``planner.control.GeometricPhasePPR`` for a
+    PPR arm, ``GeometricPhaseIcebot`` for the icebot); defaults: the seed's."""
+
+    gain: Number | None = Field(
+        None,
+        gt=0,
+        description=(
+            "bound of the bang-bang inputs (default: the seed's 1 for the PPR's chained inputs, 5 for "
+            "the icebot's joint accelerations) [m/s^2 or rad/s^2]"
+        ),
+    )
+    side: Number = Field(1.0, gt=0, description="the PPR's rectangle side along xi1 [m]")
+    side_limit: Number = Field(math.pi, gt=0, description="the icebot's largest square side [rad]")
+    switching: Number = Field(1e-3, gt=0, description="band about the switching curve [m or rad]")
+    tolerance: Number = Field(
+        1e-4, gt=0, description="a move ends within this of its target [m or rad, per s]"
+    )
+
+
+class PartitionSpec(StrictModel):
+    """Book 3.3's partition control of the UTGR (``planner.control.PartitionSwingUp``); defaults:
+    the book's gains and thresholds."""
+
+    k1: Number = Field(0.01, gt=0, description="energy weight of V [1/J]")
+    k2: Number = Field(1.0, gt=0, description="weight of x5^2 in V [s^2]")
+    k3: Number = Field(1.0, gt=0, description="weight of x6^2 in V [s^2]")
+    lambda1: Number = Field(0.5, gt=0, description="damping of x6 in dV/dt [N m s]")
+    lambda2: Number = Field(1.5, gt=0, description="damping of x5 in dV/dt [N m s]")
+    eps: list[Number] = Field(
+        [math.pi / 6, math.pi / 6, math.pi / 6, 0.1],
+        min_length=4,
+        max_length=4,
+        description="attractive area eps1..eps3 [rad] and eps4 [J]",
+    )
+    wrap: bool = Field(False, description="the angles in V wrapped (True) or as printed [-]")
 
 
 class ImpulseSpec(StrictModel):
@@ -1142,6 +1185,8 @@ class VerifySpec(StrictModel):
     ftsm: SlidingModeSpec = Field(default_factory=SlidingModeSpec)
     nmpc: NMPCSpec = Field(default_factory=NMPCSpec)
     nmpc_ftsm: NMPCSlidingModeSpec = Field(default_factory=NMPCSlidingModeSpec)
+    geometric_phase: GeometricPhaseSpec = Field(default_factory=GeometricPhaseSpec)
+    partition: PartitionSpec = Field(default_factory=PartitionSpec)
 
 
 class Problem(StrictModel):

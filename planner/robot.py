@@ -461,6 +461,13 @@ class Robot:
         return mask
 
     @property
+    def angular_states(self) -> np.ndarray:
+        """Per state entry ([q; v]): True for the revolute joints' angles, which wrap modulo 2 pi
+        (``planner.angles.wrap_angles(e, nq, robot.angular_states)``); False for the prismatic
+        joints' positions and every velocity."""
+        return np.r_[self.revolute, np.zeros(self.nv, dtype=bool)]
+
+    @property
     def locked_joints(self) -> dict[str, float]:
         """Joints locked by :meth:`locked`, with their angles [rad]."""
         return dict(self._locked)

@@ -6,7 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .closed_loop import ONLINE_CONTROLLERS, Study, run_online_study, run_study
+from .closed_loop import (
+    GOAL_CONTROLLERS,
+    ONLINE_CONTROLLERS,
+    Study,
+    run_goal_study,
+    run_online_study,
+    run_study,
+)
 from .errors import PlanningError, ProblemError
 from .planning import PlanResult, plan_reference
 from .problem import Problem
@@ -20,7 +27,8 @@ def robustness(
     case_sets: list[str] | None = None,
     progress: bool = False,
 ) -> Study:
-    """Plan the problem's reference (unless its controllers plan online), then simulate every
+    """Plan the problem's reference (unless its controllers plan online or steer to the final state
+    by their own law), then simulate every
     controller in every case of its verify section (or of ``controllers`` / ``case_sets``)."""
     robot = load_robot(problem)
     names = controllers or problem.verify.controllers
@@ -32,6 +40,11 @@ def robustness(
             )
         return run_online_study(
             problem, robot, task.x0_guess.copy(), task.end_effector, controllers=names, case_sets=case_sets
+        )
+    if any(n in GOAL_CONTROLLERS for n in names):  # steer to the final state: nothing to plan
+        task = build_ocp(problem, robot)
+        return run_goal_study(
+            problem, robot, task.x0_guess.copy(), task.xT_guess.copy(), controllers=names, case_sets=case_sets
         )
     planned = plan_reference(problem, robot)
     if not planned.solved:

@@ -412,3 +412,77 @@ def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
     )
     assert main(["verify", str(damaged), "--quiet"]) == 2
     assert "Q: expected 6 diagonal entries, got 4" in capsys.readouterr().err
+
+
+def test_a_prismatic_error_is_metres_not_an_angle():
+    """The closed loop's final error wraps the revolute angles only: the PPR's carriage 2 pi m
+    short of its goal is 2 pi off (it read 0 when every position was wrapped as an angle), while
+    its link turned by 2 pi is at the goal."""
+    from planner.metrics import scores
+
+    robot = robots.load("seed001_ppr")
+    goal = np.array([2.0, 2.0, math.pi / 6, 0.0, 0.0, 0.0])
+    t = np.array([0.0, 1.0])
+    for offset, expected in (([2 * math.pi, 0.0, 0.0], 2 * math.pi), ([0.0, 0.0, 2 * math.pi], 0.0)):
+        end = goal + np.r_[offset, np.zeros(3)]
+        s = scores(robot, t, np.vstack([end, end]), np.zeros((2, 2)), goal)
+        assert s.final_error == pytest.approx(expected, abs=1e-9), (offset, s.final_error)
+
+
+@pytest.mark.slow
+def test_planner_verify_runs_the_seeds_method_without_a_plan(tmp_path, capsys):
+    """`planner verify --controllers geometric_phase` steers from the task's start to its final
+    state by the seed's law, with no reference planned, under the file's 1 N bound (the verify
+    section's gain 0.38: forces scale with the gain, 2.598 N at 1). Nominal: at the goal within
+    the success tolerance (1.9e-3), done after 16.929 s (5e-4 s), so the minimum-time plan's
+    5.1176 s is 0.302 of the method under the same bound (README). With every mass and inertia
+    +-10 %: the 8 cases that change a mass fail (the law's forces are model-based and its fiber
+    variable is steered open loop: up to 1.8 m off), the 6 that change an inertia of zero (the
+    carriages, I3 = 0) equal the nominal run, while TVLQR tracking the plan succeeds in all 15
+    (the test above). Bad input: geometric_phase mixed with tvlqr, or on a robot it does not
+    control, exits 2 with one line."""
+    import json
+
+    from planner.cli import main
+
+    path = ROOT / "problems" / "seed001_ppr_min_time.yaml"
+    args = ["verify", str(path), "--controllers", "geometric_phase", "--out", str(tmp_path / "v"), "--quiet"]
+    assert main(args) == 0
+    capsys.readouterr()
+    rows = json.loads((tmp_path / "v" / "verify.json").read_text())["runs"]
+    nominal = next(r for r in rows if r["case"] == "nominal")
+    assert nominal["success"] and nominal["final_error"] < 1e-2 and nominal["max_abs_u"] <= 1.0
+    masses = [r for r in rows if "mass" in r["case"]]
+    assert len(masses) == 8 and not any(r["success"] for r in masses), masses
+    inertias = [r for r in rows if "inertia" in r["case"] and "mass" not in r["case"]]
+    assert len(inertias) == 6 and all(r["final_error"] == nominal["final_error"] for r in inertias)
+    robot = robots.load("seed001_ppr", effort_limit=1.0)
+    law = GeometricPhasePPR(robot, GOAL, gain=0.38)
+    simulate(robot, law, START, 20.0, plant_dt=1e-3, compiled=False)
+    assert law.done_at == pytest.approx(16.929, abs=5e-4)
+    assert 5.1176 / law.done_at == pytest.approx(0.302, abs=5e-4)
+    mixed = ["verify", str(path), "--controllers", "tvlqr", "geometric_phase", "--quiet"]
+    assert main(mixed) == 2
+    err = capsys.readouterr().err
+    assert "study them apart" in err and err.count("\n") == 1, err
+    other = tmp_path / "acrobot.yaml"
+    other.write_text((ROOT / "problems" / "spong_acrobot_min_time.yaml").read_text())
+    assert main(["verify", str(other), "--controllers", "geometric_phase", "--quiet"]) == 2
+    assert "geometric_phase controls seed 001's PPR arm" in capsys.readouterr().err
+
+
+def test_partition_control_takes_its_gains_from_the_verify_section():
+    """verify.partition's defaults are book 3.3's gains and thresholds (the controller's own
+    defaults), and a problem file's values reach the controller."""
+    from planner.closed_loop import make_controller
+    from planner.control import PartitionSwingUp
+    from planner.problem import VerifySpec
+
+    robot = robots.load("book_utgr", effort_limit={"joint2": 38.2, "joint3": 12.1})
+    book = make_controller("partition", robot, None, VerifySpec(), goal=np.zeros(6))
+    reference = PartitionSwingUp(robot)
+    for name in ("k1", "k2", "k3", "lambda1", "lambda2", "eps", "wrap"):
+        assert getattr(book, name) == pytest.approx(getattr(reference, name)), name
+    spec = VerifySpec(partition={"k1": 0.02, "wrap": True})
+    tuned = make_controller("partition", robot, None, spec, goal=np.zeros(6))
+    assert tuned.k1 == 0.02 and tuned.wrap is True

@@ -3,11 +3,21 @@ numeric plant, and book chapter 4's staged-versus-optimal comparison."""
 
 from .cases import CASE_SETS, Case, cases_for
 from .controllers import FACTORIES, make_controller
-from .study import ONLINE_CONTROLLERS, Run, Study, goal_state, run_online_study, run_study
+from .study import (
+    GOAL_CONTROLLERS,
+    ONLINE_CONTROLLERS,
+    Run,
+    Study,
+    goal_state,
+    run_goal_study,
+    run_online_study,
+    run_study,
+)
 
 __all__ = [
     "CASE_SETS",
     "FACTORIES",
+    "GOAL_CONTROLLERS",
     "ONLINE_CONTROLLERS",
     "Case",
     "Run",
@@ -15,6 +25,7 @@ __all__ = [
     "cases_for",
     "goal_state",
     "make_controller",
+    "run_goal_study",
     "run_online_study",
     "run_study",
 ]

@@ -67,11 +67,57 @@ def _nmpc_ftsm(robot: Robot, spec: VerifySpec, target) -> Controller:
     return control.NMPCSlidingMode(robot, target[1], spec.nmpc_ftsm.options(target[0], gains))
 
 
+def _geometric_phase(robot: Robot, spec: VerifySpec, goal: np.ndarray) -> Controller:
+    g = spec.geometric_phase
+    common = {"switching": g.switching, "tolerance": g.tolerance, "period": spec.control_dt}
+    if robot.nq == 3:
+        return control.GeometricPhasePPR(
+            robot, goal[:3], gain=1.0 if g.gain is None else g.gain, side=g.side, **common
+        )
+    if robot.nq == 5:  # the icebot: (psi1, psi2, theta) of the goal
+        return control.GeometricPhaseIcebot(
+            robot,
+            (goal[3], goal[4], goal[2]),
+            gain=5.0 if g.gain is None else g.gain,
+            side_limit=g.side_limit,
+            **common,
+        )
+    raise ProblemError(
+        f"verify.controllers: geometric_phase controls seed 001's PPR arm (3 joints) or icebot (5), "
+        f"got robot '{robot.name}' with {robot.nq}"
+    )
+
+
+def _partition(robot: Robot, spec: VerifySpec, goal: np.ndarray) -> Controller:
+    p = spec.partition
+    return control.PartitionSwingUp(
+        robot, k1=p.k1, k2=p.k2, k3=p.k3, lambda1=p.lambda1, lambda2=p.lambda2, eps=tuple(p.eps), wrap=p.wrap
+    )
+
+
+GOAL_FACTORIES: dict[str, Callable[[Robot, VerifySpec, np.ndarray], Controller]] = {
+    "geometric_phase": _geometric_phase,
+    "partition": _partition,
+}
+"""Controllers that steer to the task's final state by their own law (no reference is planned):
+name -> factory(robot, spec, goal state)."""
+
+
 def make_controller(
-    name: str, robot: Robot, reference: Trajectory | None, spec: VerifySpec, target=None
+    name: str,
+    robot: Robot,
+    reference: Trajectory | None,
+    spec: VerifySpec,
+    target=None,
+    goal: np.ndarray | None = None,
 ) -> Controller:
     """A controller of the study by name, configured from the problem's verify section (``target``:
-    (frame, (x, y) [m]) of an end-effector task, for ``nmpc_ftsm``)."""
+    (frame, (x, y) [m]) of an end-effector task, for ``nmpc_ftsm``; ``goal``: the task's final
+    state, for the controllers of :data:`GOAL_FACTORIES`)."""
+    if name in GOAL_FACTORIES:
+        if goal is None:
+            raise ProblemError(f"verify.controllers: {name} steers to the task's final state: study it apart")
+        return GOAL_FACTORIES[name](robot, spec, np.asarray(goal, dtype=float))
     if name == "nmpc_ftsm":
         if target is None:
             raise ProblemError(

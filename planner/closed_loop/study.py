@@ -29,7 +29,7 @@ from ..sim import SimulationResult, simulate
 from ..sim.braked import simulate_braked
 from ..trajectory import Trajectory
 from .cases import Case, cases_for
-from .controllers import make_controller
+from .controllers import GOAL_FACTORIES, make_controller
 
 
 @dataclass
@@ -85,6 +85,10 @@ class Study:
 ONLINE_CONTROLLERS = ("nmpc_ftsm",)
 """Controllers that plan online toward the task's end point: no reference is planned first."""
 
+GOAL_CONTROLLERS = tuple(GOAL_FACTORIES)
+"""Controllers that steer to the task's final state by their own law (seed 001's geometric phase,
+book 3.3's partition control): no reference is planned first (:func:`run_goal_study`)."""
+
 
 def study_spec(problem: Problem, case_sets: list[str] | None = None) -> VerifySpec:
     """The problem's verify section, with other case sets if given (validated)."""
@@ -110,9 +114,10 @@ def run_study(
     the reference's start)."""
     spec = study_spec(problem, case_sets)
     names = controllers or spec.controllers
-    if any(n in ONLINE_CONTROLLERS for n in names):
+    if any(n in ONLINE_CONTROLLERS + GOAL_CONTROLLERS for n in names):
         raise ProblemError(
-            f"verify.controllers: {ONLINE_CONTROLLERS} plan online; study them apart ({names})"
+            f"verify.controllers: {ONLINE_CONTROLLERS + GOAL_CONTROLLERS} need no reference; study them "
+            f"apart ({names})"
         )
     cases = cases_for(robot, spec, reference)
     duration = spec.duration or reference.duration + 5.0
@@ -179,6 +184,46 @@ def run_online_study(
     return Study(problem, robot, None, runs)
 
 
+def run_goal_study(
+    problem: Problem,
+    robot: Robot,
+    x0: np.ndarray,
+    x_goal: np.ndarray,
+    *,
+    controllers: list[str] | None = None,
+    case_sets: list[str] | None = None,
+) -> Study:
+    """Every controller of :data:`GOAL_CONTROLLERS` in every case from ``x0`` for
+    ``verify.duration`` (default 30 s); final_error is |x - x_goal| at the end (revolute angles
+    wrapped), success that it is below ``verify.success_tolerance``."""
+    spec = study_spec(problem, case_sets)
+    names = controllers or spec.controllers
+    if not all(n in GOAL_CONTROLLERS for n in names):
+        raise ProblemError(
+            f"verify.controllers: {GOAL_CONTROLLERS} steer to the final state by their own law; study "
+            f"them apart ({names})"
+        )
+    duration = spec.duration or 30.0
+    x0, x_goal = np.asarray(x0, dtype=float), np.asarray(x_goal, dtype=float)
+    runs: list[Run] = []
+    for name in names:
+        controller = make_controller(name, robot, None, spec, goal=x_goal)
+        for case in cases_for(robot, spec, None):
+            result, wall = _simulate_case(robot, controller, x0, duration, spec, case)
+            s = scores_of(result, robot, x_goal)
+            runs.append(
+                Run(
+                    name,
+                    case.name,
+                    result,
+                    s,
+                    bool(result.ok and s.final_error < spec.success_tolerance),
+                    wall,
+                )
+            )
+    return Study(problem, robot, None, runs)
+
+
 def least_clearance(problem: Problem, robot: Robot, result: SimulationResult) -> float | None:
     """The least clearance [m] of a closed-loop run's links to the problem's obstacles, at every
     plant sample (the independent check's distances, :func:`planner.checking.clearance.clearances`,
@@ -230,10 +275,10 @@ def _simulate_case(
 
 
 def goal_state(problem: Problem, robot: Robot, reference: Trajectory) -> np.ndarray:
-    """The state the runs are scored against: the reference's end, angles wrapped to [-pi, pi)
-    (a rewound reference ends epsilon from the equilibrium: rounded to it, at rest)."""
+    """The state the runs are scored against: the reference's end, revolute angles wrapped to
+    [-pi, pi) (a rewound reference ends epsilon from the equilibrium: rounded to it, at rest)."""
     x = reference.state(reference.tf)[0].copy()
-    x[: robot.nq] = wrap(x[: robot.nq])
+    x[: robot.nq] = np.where(robot.revolute, wrap(x[: robot.nq]), x[: robot.nq])
     if problem.verify.reference == "rewinding":
         x[: robot.nq] = np.round(x[: robot.nq], 1)
         x[robot.nq :] = 0.0
