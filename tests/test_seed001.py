@@ -176,6 +176,10 @@ def test_geometric_phase_refuses_what_is_not_a_ppr():
         GeometricPhasePPR(robots.load("seed001_ppr", damping={"joint3": 0.1}), GOAL)
     with pytest.raises(InputError, match="goal must be"):
         GeometricPhasePPR(robots.load("seed001_ppr"), [2, 2])
+    with pytest.raises(InputError, match="gain must be > 0, got 0"):
+        GeometricPhasePPR(robots.load("seed001_ppr"), GOAL, gain=0)
+    with pytest.raises(InputError, match="angle_tolerance must be > 0"):
+        GeometricPhaseIcebot(robots.load("seed001_icebot"), angle_tolerance=-1)
 
 
 def independent_min_time(limits, N=120, starts=3, seed=0, masses=MASSES):

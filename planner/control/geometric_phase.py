@@ -44,6 +44,18 @@ from .base import Controller
 _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
 
 
+def _checked(goal, what: str, **positive: float) -> np.ndarray:
+    """``goal`` as three finite numbers, and every keyword > 0; an InputError naming the first that
+    is not."""
+    goal = np.asarray(goal, dtype=float)
+    if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+        raise InputError(f"geometric phase: goal must be {what}, got {goal!r}")
+    for label, value in positive.items():
+        if not value > 0:
+            raise InputError(f"geometric phase: {label} must be > 0, got {value}")
+    return goal
+
+
 def bang_bang(z: float, dz: float, target: float, k: float, h: float, switching: float) -> float:
     """Section 3.1.1's time-optimal law for z'' = u, |u| <= k, to (target, 0): u = -k sign(s) off
     the switching curve s = (z - target) + z'|z'| / (2 k) = 0, and within |s| < ``switching`` the
@@ -92,18 +104,15 @@ class GeometricPhasePPR(Controller):
         super().__init__()
         self.robot = robot
         self.percussion, self.offset = _ppr_geometry(robot)
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
-            raise InputError(f"geometric phase: goal must be (x, y, theta) [m, m, rad], got {goal!r}")
-        for label, value in (
-            ("gain", gain),
-            ("side", side),
-            ("switching", switching),
-            ("tolerance", tolerance),
-            ("period", period),
-        ):
-            if not value > 0:
-                raise InputError(f"geometric phase: {label} must be > 0, got {value}")
+        goal = _checked(
+            goal,
+            "(x, y, theta) [m, m, rad]",
+            gain=gain,
+            side=side,
+            switching=switching,
+            tolerance=tolerance,
+            period=period,
+        )
         self.goal = goal
         self.gain, self.side = float(gain), float(side)
         self.switching, self.tolerance, self.period = float(switching), float(tolerance), float(period)
@@ -254,19 +263,16 @@ class GeometricPhaseIcebot(Controller):
                 f"angle, then two actuated revolute joints), got nq = {robot.nq}, actuated joints "
                 f"{robot.actuated}"
             )
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
-            raise InputError(f"geometric phase: goal must be (psi1, psi2, theta) [rad], got {goal!r}")
-        for label, value in (
-            ("gain", gain),
-            ("side_limit", side_limit),
-            ("switching", switching),
-            ("tolerance", tolerance),
-            ("period", period),
-            ("angle_tolerance", angle_tolerance),
-        ):
-            if not value > 0:
-                raise InputError(f"geometric phase: {label} must be > 0, got {value}")
+        goal = _checked(
+            goal,
+            "(psi1, psi2, theta) [rad]",
+            gain=gain,
+            side_limit=side_limit,
+            switching=switching,
+            tolerance=tolerance,
+            period=period,
+            angle_tolerance=angle_tolerance,
+        )
         self.robot, self.goal = robot, goal
         self.gain, self.side_limit = float(gain), float(side_limit)
         self.switching, self.tolerance, self.period = float(switching), float(tolerance), float(period)
