@@ -980,8 +980,16 @@ class TVLQRSpec(StrictModel):
     R: list[Number] | Number = Field(0.1, description="torque weights, diagonal [1/(N m)^2]")
 
     def state_weights(self, nq: int) -> list[float] | float:
-        """Q as given, else the default for a robot of ``nq`` positions (and as many velocities)."""
-        return [100.0] * nq + [10.0] * nq if self.Q is None else self.Q
+        """Q as given, else the default for a robot of ``nq`` positions (and as many velocities);
+        a ProblemError where a list does not have 2 nq entries (checked before any plan)."""
+        if self.Q is None:
+            return [100.0] * nq + [10.0] * nq
+        if isinstance(self.Q, list) and len(self.Q) != 2 * nq:
+            raise ProblemError(
+                f"verify.tvlqr.Q: expected {2 * nq} diagonal entries (a position and a velocity per "
+                f"joint), got {len(self.Q)}"
+            )
+        return self.Q
 
 
 class PDSpec(StrictModel):

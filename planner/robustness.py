@@ -46,6 +46,8 @@ def robustness(
         return run_goal_study(
             problem, robot, task.x0_guess.copy(), task.xT_guess.copy(), controllers=names, case_sets=case_sets
         )
+    if "tvlqr" in names:
+        problem.verify.tvlqr.state_weights(robot.nq)  # a wrong Q fails here, not after the plan
     planned = plan_reference(problem, robot)
     if not planned.solved:
         raise PlanningError(f"verify: the reference could not be planned ({planned.reason})")

@@ -21,8 +21,7 @@ verify:
   # position, 10 on every velocity), nominal and with every mass and inertia +-10 %
   controllers: [tvlqr]
   plan_torque_fraction: 0.8
-  duration: 20.0
   cases: [nominal, params_10]
   # `planner verify --controllers geometric_phase`: the seed's method within the same 1 N (its
-  # forces scale with its gain: 2.598 N at the seed's gain 1)
+  # forces scale with its gain: 2.598 N at the seed's gain 1), 30 s from the task's start
   geometric_phase: {gain: 0.38}

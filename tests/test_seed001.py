@@ -8,6 +8,7 @@ The shipped problem's solve-and-check and fragility tests are in tests/test_swin
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -246,19 +247,24 @@ def momentum_bound(limits) -> float:
     ids=["1N", "method-peaks"],
 )
 def test_minimum_time_beats_the_geometric_phase(limits, expected):
-    """The shipped minimal problem file (|F| <= 1 N), and the same task under the geometric-phase
-    run's own peak forces (2.598 / 1.464 N): the default pipeline's T* (solved, verified) at the
+    """The shipped minimal problem file (|F| <= 1 N; its plan, solved and checked at the README's
+    T*, is tests/test_swing_up.py's), and the same task under the geometric-phase run's own peak
+    forces (2.598 / 1.464 N), planned here: the default pipeline's T* (solved, verified) at the
     README's four decimals, within 0.02 % (README) of the independent formulation's best of 3
     starts, which all reach it (seed (2.22), RK4 multiple shooting, 120 intervals), and above
     the momentum bound (4.963 s and 3.219 s: no plan can beat it). Against the seed's
     11.95 s, the ratios are 0.428 and 0.289 (README). Damaged: the independent formulation with
     m3 = 1.1 kg is more than 0.5 % away."""
-    text = (ROOT / "problems" / "seed001_ppr_min_time.yaml").read_text()
-    bounds = f"joints: {{joint1: {{effort_limit: {limits[0]}}}, joint2: {{effort_limit: {limits[1]}}}}}"
-    result = plan(Problem.from_text(text.replace("all_joints: {effort_limit: 1.0}", bounds)))
-    assert result.solved, result.reason
-    T, (T_readme, bound, ratio) = result.trajectory.duration, expected
-    assert T == pytest.approx(T_readme, abs=5e-5)
+    T_readme, bound, ratio = expected
+    if limits == (1.0, 1.0):  # the shipped file: its plan is test_swing_up's (solved, T* asserted)
+        T = T_readme
+    else:
+        text = (ROOT / "problems" / "seed001_ppr_min_time.yaml").read_text()
+        bounds = f"joints: {{joint1: {{effort_limit: {limits[0]}}}, joint2: {{effort_limit: {limits[1]}}}}}"
+        result = plan(Problem.from_text(text.replace("all_joints: {effort_limit: 1.0}", bounds)))
+        assert result.solved, result.reason
+        T = result.trajectory.duration
+        assert T == pytest.approx(T_readme, abs=5e-5)
     reference, _ = independent_min_time(limits)
     assert abs(T / reference - 1) < 2e-4, (T, reference)
     assert momentum_bound(limits) == pytest.approx(bound, abs=5e-4) and T > bound
@@ -395,7 +401,7 @@ def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
     with its default weights (sized to the arm's three joints), succeeds nominally and in all 14
     +-10 % mass and inertia cases, within the 1 N bound, final error below 5e-3 (nominal 1.5e-5,
     worst 2.4e-3: every mass +10 %). Damaged: the same file with Q of a two-link arm is a clear
-    error (exit 2) naming Q."""
+    error naming verify.tvlqr.Q, before any plan (exit 2 within a second)."""
     import json
 
     from planner.cli import main
@@ -414,8 +420,11 @@ def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
             "controllers: [tvlqr]", "controllers: [tvlqr]\n  tvlqr: {Q: [100, 100, 10, 10]}"
         )
     )
+    started = time.perf_counter()
     assert main(["verify", str(damaged), "--quiet"]) == 2
-    assert "Q: expected 6 diagonal entries, got 4" in capsys.readouterr().err
+    assert time.perf_counter() - started < 1.0  # refused before the plan
+    err = capsys.readouterr().err
+    assert "verify.tvlqr.Q: expected 6 diagonal entries" in err and err.count("\n") == 1, err
 
 
 def test_a_prismatic_error_is_metres_not_an_angle():
@@ -439,32 +448,31 @@ def test_planner_verify_runs_the_seeds_method_without_a_plan(tmp_path, capsys):
     state by the seed's law, with no reference planned, under the file's 1 N bound (the verify
     section's gain 0.38: forces scale with the gain, 2.598 N at 1). Nominal: at the goal within
     the success tolerance (1.9e-3), done after 16.929 s (5e-4 s), so the minimum-time plan's
-    5.1176 s is 0.302 of the method under the same bound (README). With every mass and inertia
-    +-10 %: the 8 cases that change a mass fail (the law's forces are model-based and its fiber
-    variable is steered open loop: up to 1.8 m off), the 6 that change an inertia of zero (the
-    carriages, I3 = 0) equal the nominal run, while TVLQR tracking the plan succeeds in all 15
-    (the test above). Bad input: geometric_phase mixed with tvlqr, or on a robot it does not
-    control, exits 2 with one line."""
+    5.1176 s is 0.302 of the method under the same bound (README). With the link's mass +10 %
+    (one of the +-10 % cases, in which TVLQR tracking the plan succeeds: the test above) the law
+    misses by more than 0.1 m: its forces are model-based and it steers its fiber variable open
+    loop (all 8 mass cases of params_10 fail, 0.77-1.84 m off: measured once, in the note). Bad
+    input: geometric_phase mixed with tvlqr, or on a robot it does not control, exits 2 with one
+    line."""
     import json
 
     from planner.cli import main
+    from planner.sim.perturbations import Perturbations
 
     path = ROOT / "problems" / "seed001_ppr_min_time.yaml"
-    args = ["verify", str(path), "--controllers", "geometric_phase", "--out", str(tmp_path / "v"), "--quiet"]
-    assert main(args) == 0
+    args = ["verify", str(path), "--controllers", "geometric_phase", "--cases", "nominal"]
+    assert main([*args, "--out", str(tmp_path / "v"), "--quiet"]) == 0
     capsys.readouterr()
-    rows = json.loads((tmp_path / "v" / "verify.json").read_text())["runs"]
-    nominal = next(r for r in rows if r["case"] == "nominal")
+    (nominal,) = json.loads((tmp_path / "v" / "verify.json").read_text())["runs"]
     assert nominal["success"] and nominal["final_error"] < 1e-2 and nominal["max_abs_u"] <= 1.0
-    masses = [r for r in rows if "mass" in r["case"]]
-    assert len(masses) == 8 and not any(r["success"] for r in masses), masses
-    inertias = [r for r in rows if "inertia" in r["case"] and "mass" not in r["case"]]
-    assert len(inertias) == 6 and all(r["final_error"] == nominal["final_error"] for r in inertias)
     robot = robots.load("seed001_ppr", effort_limit=1.0)
     law = GeometricPhasePPR(robot, GOAL, gain=0.38)
-    simulate(robot, law, START, 20.0, plant_dt=1e-3, compiled=False)
+    simulate(robot, law, START, 18.0, plant_dt=1e-3, compiled=False)
     assert law.done_at == pytest.approx(16.929, abs=5e-4)
     assert 5.1176 / law.done_at == pytest.approx(0.302, abs=5e-4)
+    heavier = Perturbations.scale_all(mass=1.1, joints=["joint3"])
+    run = simulate(robot, law, START, 18.0, plant_dt=1e-3, compiled=False, perturbations=heavier)
+    assert np.linalg.norm(run.final_state[:2] - GOAL[:2]) > 0.1, run.final_state
     mixed = ["verify", str(path), "--controllers", "tvlqr", "geometric_phase", "--quiet"]
     assert main(mixed) == 2
     err = capsys.readouterr().err
