@@ -40,6 +40,7 @@ import numpy as np
 from ..errors import InputError
 from ..robot import Robot
 from .base import Controller
+from .pfl import collocated_torque, dynamics_terms
 
 _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
 
@@ -277,6 +278,8 @@ class GeometricPhaseIcebot(Controller):
         self.gain, self.side_limit = float(gain), float(side_limit)
         self.switching, self.tolerance, self.period = float(switching), float(tolerance), float(period)
         self.angle_tolerance = float(angle_tolerance)
+        self._data = robot.model.createData()
+        self._passive, self._actuated = np.asarray(robot.passive_v), np.asarray(robot.actuated_v)
         nodes, weights = np.polynomial.legendre.leggauss(24)
         self._nodes, self._weights = 0.5 * (nodes + 1.0), 0.5 * weights  # on [0, 1]
         self.reset(0.0, np.zeros(10))
@@ -313,12 +316,11 @@ class GeometricPhaseIcebot(Controller):
         return float(brentq(lambda z: self.alpha(z) - delta, 0.0, z_far, xtol=1e-12))
 
     def torques(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Joint torques [N m] that give psi'' = ``u`` at state ``x``, the base free."""
+        """Joint torques [N m] that give psi'' = ``u`` at state ``x``, the base free: the collocated
+        partial feedback linearization (:func:`planner.control.pfl.collocated_torque`)."""
         q, v = np.asarray(x[:5], dtype=float), np.asarray(x[5:], dtype=float)
-        M = self.robot.mass_matrix_numeric(q)
-        h = self.robot.inverse_dynamics_numeric(q, v, np.zeros(5)) - self.robot.passive_torque_numeric(q, v)
-        a_base = -np.linalg.solve(M[:3, :3], M[:3, 3:] @ u + h[:3])
-        return M[3:, :3] @ a_base + M[3:, 3:] @ u + h[3:]
+        M, n = dynamics_terms(self.robot, self._data, q, v)
+        return collocated_torque(M, n, self._passive, self._actuated, np.asarray(u, dtype=float))
 
     def reset(self, t0: float, x0: np.ndarray) -> None:
         super().reset(t0, x0)
