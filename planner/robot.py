@@ -453,12 +453,14 @@ class Robot:
     def revolute(self) -> np.ndarray:
         """Per velocity coordinate: True for a revolute joint's angle [rad], False for a
         prismatic joint's position [m] (Pinocchio's joint types, one coordinate each)."""
-        mask = np.zeros(self.nv, dtype=bool)
-        for joint in self.model.joints[1:]:
-            kind = joint.shortname()
-            if joint.nv == 1 and kind.startswith("JointModelR"):
-                mask[joint.idx_v] = True
-        return mask
+        mask = self.__dict__.get("_revolute")
+        if mask is None:  # read once: the controllers ask at every control sample
+            mask = np.zeros(self.nv, dtype=bool)
+            for joint in self.model.joints[1:]:
+                if joint.nv == 1 and joint.shortname().startswith("JointModelR"):
+                    mask[joint.idx_v] = True
+            self.__dict__["_revolute"] = mask
+        return mask.copy()
 
     @property
     def angular_states(self) -> np.ndarray:

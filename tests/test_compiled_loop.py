@@ -413,3 +413,26 @@ def test_the_python_controller_check_can_fail(acrobot, monkeypatch):
     )
     with pytest.raises(AssertionError, match="Python loop ran"):
         simulate(acrobot, Remembering(), x0, 1.0, control_dt=2e-3, compiled=False)
+
+
+def test_prismatic_errors_are_not_wrapped():
+    """Claim: the laws wrap the errors of the revolute joints only (``robot.angular_states``),
+    in Python and in the compiled loop. On seed001_ppr (x, y carriages [m], then an angle) an LQR
+    at (2 m, 2 m, pi/6) with PD gains on the carriages, from 4 m short in x and a whole turn off
+    in the angle: the command uses e = (-4 m, 0, 0.1 rad), not x's -4 wrapped to 2.28 (which
+    changes the force by more than 1 N), the loops agree to 1e-12 over 5 s, and the carriage
+    arrives within 1 cm (a wrapped error would hold it at 2 - 2 pi = -4.28 m)."""
+    from planner.angles import wrap_angles
+
+    robot = robots.load("seed001_ppr")
+    x_eq = np.array([2.0, 2.0, np.pi / 6, 0.0, 0.0, 0.0])
+    K = np.zeros((2, 6))
+    K[[0, 1], [0, 1]], K[[0, 1], [3, 4]] = 12.0, 12.0  # about 3 kg on each: 2 rad/s, critically damped
+    x0 = x_eq + np.array([-4.0, 0.0, 2 * np.pi + 0.1, 0.0, 0.0, 0.0])
+    law = LQR(robot, x_eq, K=K)
+    e = np.array([-4.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    assert np.allclose(law(0.0, x0), law.u_eq - K @ e, rtol=0, atol=1e-12)
+    assert np.max(np.abs(K @ (wrap_angles(x0 - x_eq, robot.nq) - e))) > 1.0  # the first-nq wrap
+    compiled, python = _both(robot, lambda: LQR(robot, x_eq, K=K), x0, 5.0)
+    assert compiled.ok and _gap(compiled, python) <= TOL
+    assert abs(compiled.x[-1, 0] - 2.0) <= 1e-2, compiled.x[-1, :3]

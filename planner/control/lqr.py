@@ -116,7 +116,7 @@ class LQR(Controller):
         self.K = np.atleast_2d(np.asarray(K, dtype=float))
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        e = wrap_angles(x - self.x_eq, self.robot.nq)
+        e = wrap_angles(x - self.x_eq, self.robot.nq, self.robot.angular_states)
         u = self.u_eq - self.K @ e
         self.log.append(t, u=u.tolist())
         return u

@@ -427,7 +427,7 @@ class NMPC(Controller):
     def _measured(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
         if not self.wrap:
             return x.copy()
-        return x_ref + wrap_angles(x - x_ref, self.robot.nq)
+        return x_ref + wrap_angles(x - x_ref, self.robot.nq, self.robot.angular_states)
 
     def _warm_start(self, t: float, x: np.ndarray, X_ref: np.ndarray, U_ref: np.ndarray):
         """The previous solution shifted to t (tail: the reference inputs, propagated through F);

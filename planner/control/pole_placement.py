@@ -76,14 +76,14 @@ class PolePlacement(Controller):
         self.K_hold = ackermann(A_eq, B_eq, self.poles)
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        traj = self.trajectory
+        traj, r = self.trajectory, self.robot
         if t > traj.tf:
-            u = self.u_hold - self.K_hold @ wrap_angles(x - self.hold, self.robot.nq)
+            u = self.u_hold - self.K_hold @ wrap_angles(x - self.hold, r.nq, r.angular_states)
             self.log.append(t, u=u.tolist(), mode="hold")
             return u
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
         e = x - traj.state_at(t)
-        e = wrap_angles(e, self.robot.nq)
+        e = wrap_angles(e, r.nq, r.angular_states)
         u = traj.u_at(t) - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="track", gain=float(np.linalg.norm(self.K[k])))
         return u

@@ -29,7 +29,8 @@ class LinearSchedule:
         u_ff: feedforward [N m] (n x nu).
         x_ref: reference states (n x nx).
         K: gains (n x nu x nx).
-        wrap: per sample, whether the first nq entries of e are wrapped into [-pi, pi) [rad].
+        wrap: per sample, whether the angle errors (the robot's revolute joints, its
+            ``angular_states``) are wrapped into [-pi, pi) [rad].
         log_rows: the controller's log rows of a run from its samples (what its calls append).
     """
 

@@ -88,12 +88,8 @@ def loop_inputs(
     inputs = _extension().LoopInputs()
     inputs.x0 = x0.copy()
     inputs.t0, inputs.dt, inputs.max_state = float(t0), float(plant_dt), float(max_state)
-    inputs.steps, inputs.every, inputs.delay, inputs.nq = (
-        int(steps),
-        int(every),
-        int(perturbations.delay),
-        robot.nq,
-    )
+    inputs.steps, inputs.every, inputs.delay = int(steps), int(every), int(perturbations.delay)
+    inputs.angular = np.asarray(robot.angular_states, dtype=float)
     if schedule is not None:
         _fill_schedule(inputs, schedule, nx, nu)
     inputs.limits = limits

@@ -115,13 +115,14 @@ LoopRun run_linear_feedback_loop(NumericPlant& plant, const LoopInputs& in) {
   check(in.every >= 1 && in.steps >= 0, "every >= 1 and steps >= 0");
   check(n_c >= (in.steps + in.every - 1) / in.every, "the schedule has fewer samples than the run");
   check(in.u_ff.cols() == nu && in.x_ref.rows() == n_c && in.x_ref.cols() == nx && in.K.rows() == n_c &&
-            in.K.cols() == nu * nx && in.wrap.size() == n_c,
-        "schedule shapes: u_ff n x nu, x_ref n x nx, K n x (nu nx), wrap n");
+            in.K.cols() == nu * nx && in.wrap.size() == n_c && in.angular.size() == nx,
+        "schedule shapes: u_ff n x nu, x_ref n x nx, K n x (nu nx), wrap n, angular nx");
   Eigen::VectorXd e(nx);
   return run_loop(plant, in, [&](long j, double, const Eigen::VectorXd& measured, Eigen::VectorXd& command) {
     e = measured - in.x_ref.row(j).transpose();
     if (in.wrap[j] != 0)
-      for (Eigen::Index i = 0; i < in.nq; ++i) e[i] = wrap_angle(e[i]);
+      for (Eigen::Index i = 0; i < nx; ++i)
+        if (in.angular[i] != 0) e[i] = wrap_angle(e[i]);
     // u = u_ff - K e with each row's dot product summed left to right, as numpy's K @ e does
     // for these sizes (Eigen's vectorized product would differ in the last bits)
     const double* K = in.K.row(j).data();

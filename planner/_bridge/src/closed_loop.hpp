@@ -17,11 +17,12 @@ struct LoopInputs {
   Eigen::VectorXd x0;
   double t0 = 0, dt = 1e-3, max_state = 1e4;
   long steps = 0;
-  int every = 1, delay = 0, nq = 0;
+  int every = 1, delay = 0;
   RowMatrix u_ff;        ///< n_c x nu feedforward [N m]
   RowMatrix x_ref;       ///< n_c x nx reference state
   RowMatrix K;           ///< n_c x (nu nx), each row a row-major nu x nx gain
-  Eigen::VectorXd wrap;  ///< n_c flags: wrap the angle errors (first nq) into [-pi, pi)
+  Eigen::VectorXd wrap;  ///< n_c flags: wrap the angle errors into [-pi, pi)
+  Eigen::VectorXd angular;  ///< nx flags: the state entries that are angles (revolute joints)
   Eigen::VectorXd limits;   ///< nu saturation limits [N m]
   Eigen::VectorXd noise_amp;  ///< nx noise amplitudes (empty: no measurement noise)
   RowMatrix noise_draw;     ///< n_c x nx standard draws
