@@ -15,6 +15,16 @@ BUILD_REQUIRES = $(shell $(PY) -c 'import tomllib; print(" ".join(repr(r) for r 
 
 .PHONY: demo test test-fast bench lint format clean install
 
+# The same numbers on every x86-64 machine: on a CPU with AVX-512, numpy (2.x) computes exp, log,
+# log1p and others with Intel's SVML, whose results differ from glibc's in the last bit for about
+# 5 % of arguments (np.exp on 1e5 uniform draws: 4695 differ). The planner's guesses pass through
+# them, and IPOPT takes a last-bit difference down another path: the zoo's acrobot_unit planned
+# T* = 4.2546 s with SVML and 4.0681 s without. Every target here runs with numpy's AVX-512
+# dispatch off (its AVX2 paths, those of every machine without AVX-512); the user's own setting
+# of the variable wins. tests/test_reproducible.py checks that it holds.
+NPY_DISABLE_CPU_FEATURES ?= X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL
+export NPY_DISABLE_CPU_FEATURES
+
 install: $(STAMP)
 
 $(PY):
