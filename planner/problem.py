@@ -162,6 +162,16 @@ class JointOptions(StrictModel):
         return value
 
 
+class FlexibleJointSpec(StrictModel):
+    """An actuated joint driven through a spring (book (2.43); see :mod:`planner.robots.flexible`):
+    the joint becomes the motor (its angle theta) and a passive ``<joint>_spring`` follows it (the
+    deflection delta; the link's angle is theta + delta)."""
+
+    rotor_inertia: Number = Field(gt=0, description="the motor's rotor inertia J_m [kg m^2]")
+    stiffness: Number = Field(gt=0, description="the spring between motor and link k [N m/rad]")
+    damping: Number = Field(0.0, ge=0, description="viscous damping of the deflection [N m s/rad]")
+
+
 class RobotSpec(StrictModel):
     """Which robot, with which actuation and joint options."""
 
@@ -177,6 +187,11 @@ class RobotSpec(StrictModel):
     joints: dict[str, JointOptions] = Field(default_factory=dict, description="options by joint name")
     all_joints: JointOptions | None = Field(
         None, description="options applied to every joint (joints override)"
+    )
+    flexible: dict[str, FlexibleJointSpec] = Field(
+        default_factory=dict,
+        description="actuated joints driven through a spring, by name: each adds its motor angle as a "
+        "state (the joint's coordinate; '<joint>_spring' is the deflection) [-]",
     )
 
     def joint_option(self, joint: str, option: str):

@@ -5,8 +5,9 @@
   peak 0.1 rad on q and 0.3 rad/s on v, extra viscous friction 0.0002 and 0.002 N m s/rad;
 - ``book_3_2_parts``: the same effects one group at a time (parameters; parameters and
   friction; noise alone);
-- ``params_10`` / ``params_20``: every body's mass and every body's inertia scaled by +-10 % /
-  +-20 % one at a time, and all of them together;
+- ``params_10`` / ``params_20``: every body's mass and every body's inertia, every spring's
+  stiffness and every rotor's inertia (armature) scaled by +-10 % / +-20 % one at a time (those
+  that are not zero), and all of them together;
 - ``delays``: control delays of 1 to 5 samples;
 - ``impulse``: a torque pulse on a (passive) joint in the middle of the reference;
 - ``book_4_6`` (three-link arms): masses and inertias off by 10 % in mixed directions and
@@ -23,7 +24,7 @@ import numpy as np
 from ..errors import ProblemError
 from ..problem import VerifySpec
 from ..robot import Robot
-from ..sim import BodyScaling, Impulse, MeasurementNoise, Perturbations, TorqueNoise
+from ..sim import BodyScaling, Impulse, JointScaling, MeasurementNoise, Perturbations, TorqueNoise
 from ..trajectory import Trajectory
 
 
@@ -80,22 +81,53 @@ def _book_3_2_parts(robot, spec, reference) -> list[Case]:
 
 def _params(pct: int) -> Callable[..., list[Case]]:
     def cases(robot, spec, reference) -> list[Case]:
+        """Each body's mass and inertia, each spring's stiffness and each rotor's inertia alone
+        (where they are not zero: scaling a massless body or a missing spring changes nothing),
+        then all of them at once."""
         bodies, out = robot.joint_names, []
+        model, p = robot.model, robot.passive_parameters()
+        inertias = {b: model.inertias[model.getJointId(b)] for b in bodies}
+        sprung = [j for j, k in zip(bodies, p["stiffness"], strict=True) if k > 0]
+        rotors = [j for j, a in zip(bodies, p["armature"], strict=True) if a > 0]
         for sign in (+1, -1):
             s = 1 + sign * pct / 100
             for body in bodies:
-                out.append(
-                    Case(f"{body} mass {sign * pct:+d} %", Perturbations(bodies={body: BodyScaling(mass=s)}))
-                )
+                if inertias[body].mass > 0:
+                    out.append(
+                        Case(
+                            f"{body} mass {sign * pct:+d} %",
+                            Perturbations(bodies={body: BodyScaling(mass=s)}),
+                        )
+                    )
+                if np.any(inertias[body].inertia != 0):
+                    out.append(
+                        Case(
+                            f"{body} inertia {sign * pct:+d} %",
+                            Perturbations(bodies={body: BodyScaling(inertia=s)}),
+                        )
+                    )
+            for joint in sprung:
                 out.append(
                     Case(
-                        f"{body} inertia {sign * pct:+d} %",
-                        Perturbations(bodies={body: BodyScaling(inertia=s)}),
+                        f"{joint} stiffness {sign * pct:+d} %",
+                        Perturbations(joints={joint: JointScaling(stiffness=s)}),
                     )
                 )
-            out.append(
-                Case(f"all masses and inertias {sign * pct:+d} %", Perturbations.scale_all(s, s, bodies))
+            for joint in rotors:
+                out.append(
+                    Case(
+                        f"{joint} rotor inertia {sign * pct:+d} %",
+                        Perturbations(joints={joint: JointScaling(armature=s)}),
+                    )
+                )
+            every = Perturbations(
+                bodies=Perturbations.scale_all(s, s, bodies).bodies,
+                joints={
+                    j: JointScaling(stiffness=s if j in sprung else 1.0, armature=s) for j in sprung + rotors
+                },
             )
+            what = "masses and inertias" + (", springs and rotors" if sprung or rotors else "")
+            out.append(Case(f"all {what} {sign * pct:+d} %", every))
         return out
 
     return cases

@@ -228,12 +228,14 @@ def hopper(task: TaskOCP, spec: RandomPathSpec) -> Callable[[Guess, int], Guess]
 
 def _turning_joints(task: TaskOCP) -> list[int]:
     """The revolute joints free to turn a revolution and back in a path: position bounds at least
-    4 pi apart (unbounded: continuous joints, or +-pi URDF limits read as none). A prismatic
-    joint never turns."""
+    4 pi apart (unbounded: continuous joints, or +-pi URDF limits read as none), and no spring (a
+    turned spring is not the same state: a flexible joint's deflection). A prismatic joint never
+    turns."""
     nq = task.robot.nq
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
     revolute = task.robot.revolute
-    return [j for j in range(nq) if revolute[j] and upper[j] - lower[j] >= 4.0 * math.pi]
+    sprung = np.asarray(task.robot.passive_parameters()["stiffness"]) > 0
+    return [j for j in range(nq) if revolute[j] and not sprung[j] and upper[j] - lower[j] >= 4.0 * math.pi]
 
 
 def provide(request: GuessRequest) -> Provided:

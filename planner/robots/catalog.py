@@ -241,6 +241,19 @@ BUILTIN: dict[str, BuiltinRobot] = {
             carriages=(0.0, 0.0),
         ),
         BuiltinRobot(
+            name="single_link",
+            description=(
+                "one uniform 1 kg, 1 m rod on an actuated joint, vertical, q = 0 straight up: the link "
+                "of book Fig. 2.14 / (2.43), rigid here (a problem file's robot.flexible adds the "
+                "motor and the spring); the book gives no numbers"
+            ),
+            source="book (2.43) and Fig. 2.14; parameters: planner's choice",
+            links=(_rod(1.0, 1.0),),
+            passive=(),
+            planar=False,
+            gravity=9.81,
+        ),
+        BuiltinRobot(
             name="inertia_wheel_pendulum",
             description=(
                 "inertia-wheel pendulum, vertical: a 0.2 kg, 0.3 m rod (passive joint 1) carrying "

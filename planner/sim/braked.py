@@ -49,7 +49,8 @@ class BrakedPlant:
         self._friction = p["friction"] + perturbations.per_joint(
             perturbations.extra_friction, names, "extra_friction"
         )
-        self._stiffness, self._rest, self._sharpness = p["stiffness"], p["rest"], p["sharpness"]
+        self._stiffness = p["stiffness"] * perturbations.joint_factors(names)[0]
+        self._rest, self._sharpness = p["rest"], p["sharpness"]
 
     def _tau(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, extra: np.ndarray) -> np.ndarray:
         passive = (

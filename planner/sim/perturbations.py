@@ -23,6 +23,15 @@ class BodyScaling:
 
 
 @dataclass(frozen=True)
+class JointScaling:
+    """Factors applied to one joint's spring and rotor (1 = nominal): a flexible joint's
+    stiffness, a motor's rotor inertia (armature)."""
+
+    stiffness: float = 1.0
+    armature: float = 1.0
+
+
+@dataclass(frozen=True)
 class Impulse:
     """A torque pulse: ``torque`` [N m] on every joint (nv values) during [t, t + duration)."""
 
@@ -58,6 +67,7 @@ class Perturbations:
 
     Attributes:
         bodies: scaling of the inertial parameters by body (the name of the joint carrying it).
+        joints: scaling of the joints' springs and rotor inertias by joint.
         extra_damping: additional viscous friction by joint [N m s/rad].
         extra_friction: additional Coulomb friction by joint [N m] (tanh-smoothed like the robot's).
         measurement_noise: noise on the measured state.
@@ -67,6 +77,7 @@ class Perturbations:
     """
 
     bodies: Mapping[str, BodyScaling] = field(default_factory=dict)
+    joints: Mapping[str, JointScaling] = field(default_factory=dict)
     extra_damping: Mapping[str, float] = field(default_factory=dict)
     extra_friction: Mapping[str, float] = field(default_factory=dict)
     measurement_noise: MeasurementNoise | None = None
@@ -81,9 +92,14 @@ class Perturbations:
         return cls(bodies={j: BodyScaling(mass=mass, inertia=inertia) for j in joints})
 
     def scaled_model(self, model: pin.Model) -> pin.Model:
-        """A copy of the Pinocchio model with the bodies scaled."""
+        """A copy of the Pinocchio model with the bodies and the rotor inertias scaled."""
         model = model.copy()
         names = list(model.names)
+        if self.joints:
+            armature = np.array(model.armature, dtype=float)
+            for joint, factor in zip(names[1:], self.joint_factors(names[1:])[1], strict=True):
+                armature[model.joints[model.getJointId(joint)].idx_v] *= factor
+            model.armature = armature
         for joint, scaling in self.bodies.items():
             if joint not in names:
                 raise SimulationError(f"perturbation: unknown body (joint) '{joint}'; joints are {names[1:]}")
@@ -93,6 +109,16 @@ class Perturbations:
                 inertia.mass * scaling.mass, inertia.lever * scaling.com, inertia.inertia * scaling.inertia
             )
         return model
+
+    def joint_factors(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """(stiffness, armature) factors per joint of ``names`` (1 where :attr:`joints` has none)."""
+        stiffness, armature = np.ones(len(names)), np.ones(len(names))
+        for joint, scaling in self.joints.items():
+            if joint not in names:
+                raise SimulationError(f"perturbation: unknown joint '{joint}'; joints are {list(names)}")
+            i = list(names).index(joint)
+            stiffness[i], armature[i] = scaling.stiffness, scaling.armature
+        return stiffness, armature
 
     def per_joint(self, values: Mapping[str, float], names: Sequence[str], what: str) -> np.ndarray:
         out = np.zeros(len(names))

@@ -51,7 +51,7 @@ class SimulationResult:
 
 
 def _plant(robot: Robot, perturbations: Perturbations):
-    """The C++ plant, with the perturbed inertias and the extra friction."""
+    """The C++ plant, with the perturbed inertias, springs and rotors and the extra friction."""
     from ..sim.plant import Plant
 
     compiled = Plant(robot).compiled()
@@ -59,9 +59,10 @@ def _plant(robot: Robot, perturbations: Perturbations):
     model = perturbations.scaled_model(robot.model)
     theta = np.concatenate([model.inertias[i].toDynamicParameters() for i in range(1, model.njoints)])
     compiled.set_inertial_parameters(theta)
+    compiled.set_armature(np.asarray(model.armature, dtype=float))
     p = robot.passive_parameters()
     compiled.set_passive(
-        p["stiffness"],
+        p["stiffness"] * perturbations.joint_factors(names)[0],
         p["rest"],
         p["damping"] + perturbations.per_joint(perturbations.extra_damping, names, "extra_damping"),
         p["friction"] + perturbations.per_joint(perturbations.extra_friction, names, "extra_friction"),

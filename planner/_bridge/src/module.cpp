@@ -192,6 +192,7 @@ NB_MODULE(_core, m) {
       .def("energy", &NumericPlant::energy, nb::arg("x"))
       .def("step", &NumericPlant::step, nb::arg("x"), nb::arg("u"), nb::arg("tau_extra"), nb::arg("dt"))
       .def("set_inertial_parameters", &NumericPlant::set_inertial_parameters, nb::arg("theta"))
+      .def("set_armature", &NumericPlant::set_armature, nb::arg("armature"))
       .def("set_passive", &NumericPlant::set_passive, nb::arg("stiffness"), nb::arg("rest"), nb::arg("damping"),
            nb::arg("friction"), nb::arg("sharpness"))
       .def("rollout", &NumericPlant::rollout, nb::arg("x0"), nb::arg("K"), nb::arg("u0"), nb::arg("dt"),

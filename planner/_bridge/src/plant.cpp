@@ -136,6 +136,12 @@ void NumericPlant::set_inertial_parameters(const Eigen::VectorXd& theta) {
   }
 }
 
+void NumericPlant::set_armature(const Eigen::VectorXd& armature) {
+  if (armature.size() != model_.nv) throw std::invalid_argument("armature must have nv entries");
+  if ((armature.array() < 0).any()) throw std::invalid_argument("armature must be >= 0");
+  model_.armature = armature;
+}
+
 void NumericPlant::set_passive(const Eigen::VectorXd& stiffness, const Eigen::VectorXd& rest,
                                const Eigen::VectorXd& damping, const Eigen::VectorXd& friction,
                                const Eigen::VectorXd& sharpness) {

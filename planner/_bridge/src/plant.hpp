@@ -35,6 +35,9 @@ class NumericPlant {
   /// Replace every body's inertia by Inertia::FromDynamicParameters of its 10 parameters.
   void set_inertial_parameters(const Eigen::VectorXd& theta);
 
+  /// Replace the rotor inertias added to the mass matrix's diagonal (per velocity coordinate).
+  void set_armature(const Eigen::VectorXd& armature);
+
   /// Replace the passive-force parameters (per velocity coordinate).
   void set_passive(const Eigen::VectorXd& stiffness, const Eigen::VectorXd& rest, const Eigen::VectorXd& damping,
                    const Eigen::VectorXd& friction, const Eigen::VectorXd& sharpness);
