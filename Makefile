@@ -63,6 +63,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/obstacles.py
 	$(PY) benchmarks/brakes.py
 	$(PY) benchmarks/seed001.py
+	$(PY) benchmarks/flexible.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

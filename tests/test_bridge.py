@@ -41,8 +41,11 @@ def numeric_reference(model: pin.Model, q, v, tau, a) -> dict[str, np.ndarray]:
     pin.framesForwardKinematics(model, data, q)
     p = np.column_stack([data.oMf[i].translation for i in range(model.nframes)])
     R = np.hstack([data.oMf[i].rotation for i in range(model.nframes)])
-    J = np.hstack(
-        [pin.computeFrameJacobian(model, data, q, i, pin.LOCAL_WORLD_ALIGNED) for i in range(model.nframes)]
+    J = np.hstack(  # reshaped: for nv = 1 Pinocchio's Python binding returns the 6 x 1 Jacobian flat
+        [
+            np.reshape(pin.computeFrameJacobian(model, data, q, i, pin.LOCAL_WORLD_ALIGNED), (6, model.nv))
+            for i in range(model.nframes)
+        ]
     )
     return {
         "forward_dynamics": pin.aba(model, data, q, v, tau).copy(),
