@@ -398,9 +398,10 @@ def test_icebot_torques_realize_the_joint_accelerations():
 @pytest.mark.slow
 def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
     """`planner verify` of the shipped file: the plan at 80 % of the force bound, tracked by TVLQR
-    with its default weights (sized to the arm's three joints), succeeds nominally and in all 14
-    +-10 % mass and inertia cases, within the 1 N bound, final error below 5e-3 (nominal 1.5e-5,
-    worst 2.4e-3: every mass +10 %). Damaged: the same file with Q of a two-link arm is a clear
+    with its default weights (sized to the arm's three joints), succeeds nominally and in all 8
+    +-10 % cases (each body's mass, then all: the carriages are point masses and the link has
+    I3 = 0, so scaling an inertia changes nothing and params_10 has no such case), within the
+    1 N bound, final error below 5e-3 (nominal 1.5e-5, worst 2.4e-3: every mass +10 %). Damaged: the same file with Q of a two-link arm is a clear
     error naming verify.tvlqr.Q, before any plan (exit 2 within a second)."""
     import json
 
@@ -411,7 +412,8 @@ def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
     capsys.readouterr()
     assert code == 0
     rows = json.loads((tmp_path / "v" / "verify.json").read_text())["runs"]
-    assert len(rows) == 15 and all(r["success"] for r in rows), rows
+    assert len(rows) == 9 and all(r["success"] for r in rows), rows
+    assert not any("inertia" in r["case"] for r in rows if "all" not in r["case"]), rows
     assert max(r["final_error"] for r in rows) < 5e-3
     assert max(r["max_abs_u"] for r in rows) <= 1.0 + 1e-9
     damaged = tmp_path / "two_link_Q.yaml"
