@@ -401,8 +401,9 @@ def test_the_ppr_plan_is_tracked_in_closed_loop(tmp_path, capsys):
     with its default weights (sized to the arm's three joints), succeeds nominally and in all 8
     +-10 % cases (each body's mass, then all: the carriages are point masses and the link has
     I3 = 0, so scaling an inertia changes nothing and params_10 has no such case), within the
-    1 N bound, final error below 5e-3 (nominal 1.5e-5, worst 2.4e-3: every mass +10 %). Damaged: the same file with Q of a two-link arm is a clear
-    error naming verify.tvlqr.Q, before any plan (exit 2 within a second)."""
+    1 N bound, final error below 5e-3 (nominal 1.5e-5, worst 2.4e-3: every mass +10 %).
+    Damaged: the same file with Q of a two-link arm is a clear error naming verify.tvlqr.Q,
+    before any plan (exit 2 within a second)."""
     import json
 
     from planner.cli import main
