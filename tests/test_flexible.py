@@ -232,3 +232,27 @@ def test_a_spring_and_a_rotor_perturbation_act_alike_in_both_loops():
         runs[name] = compiled.x
     for name in ("stiffness", "rotor"):
         assert np.max(np.abs(runs[name][:, :2] - runs["nominal"][:, :2])) > 1e-3, name
+
+
+@pytest.mark.slow
+def test_a_stiff_spring_plans_the_rigid_arms_optimum():
+    """Claim (an independent check of planning through a spring: the limit k -> inf): the shipped
+    problem with k = 2000 N m/rad instead of 20 plans to the optimum of the rigid single link
+    whose motor has the rotor inertia as armature (the same bound, weight and task), T* within
+    5e-4 s and cost within 2e-4 relative (measured: 1.85811 s against 1.85790 s, costs 7.8e-5
+    apart); the shipped soft spring takes 1 % longer (1.8772 s), more than 1e-2 s."""
+    from planner import plan
+
+    text = (ROOT / "problems" / "flexible_joint_swing_up.yaml").read_text()
+    stiff = Problem.from_text(text.replace("stiffness: 20.0", "stiffness: 2000.0"))
+    rigid = Problem.from_text(text)
+    rigid.robot.flexible = {}
+    rigid.robot.joints["joint1"].armature = JM
+    rigid.task.initial.q, rigid.task.final.q = [np.pi], [0.0]
+    flexible, reference = plan(stiff), plan(rigid)
+    assert flexible.solved and reference.solved, (flexible.reason, reference.reason)
+    assert load_robot(stiff).nq == 2 and load_robot(rigid).nq == 1
+    T, T_rigid = flexible.trajectory.duration, reference.trajectory.duration
+    assert abs(T - T_rigid) <= 5e-4, (T, T_rigid)
+    assert abs(flexible.solution.cost / reference.solution.cost - 1) <= 2e-4
+    assert 1.8772 - T_rigid > 1e-2
