@@ -254,5 +254,6 @@ def test_a_stiff_spring_plans_the_rigid_arms_optimum():
     assert load_robot(stiff).nq == 2 and load_robot(rigid).nq == 1
     T, T_rigid = flexible.trajectory.duration, reference.trajectory.duration
     assert abs(T - T_rigid) <= 5e-4, (T, T_rigid)
+    assert T == pytest.approx(1.8581, abs=5e-5) and T_rigid == pytest.approx(1.8579, abs=5e-5)  # README
     assert abs(flexible.solution.cost / reference.solution.cost - 1) <= 2e-4
     assert 1.8772 - T_rigid > 1e-2
