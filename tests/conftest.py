@@ -31,6 +31,7 @@ GROUP_SECONDS = {
     "zoo-paa_three_link": 50,
     "notebook-03_planar_passive_first_joint": 45,
     "zoo-realaigym_acrobot": 40,
+    "test_flexible": 35,
 }
 
 
