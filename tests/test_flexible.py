@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from planner import Problem, robots
+from planner import Problem, Robot, robots
 from planner.errors import ProblemError, RobotError
 from planner.robots.flexible import FlexibleJoint, spring_joint, with_flexible_joints
 from planner.sim.plant import Plant
@@ -96,7 +96,8 @@ def _problem(tmp_path: Path, edit) -> Path:
 def test_the_problem_file_makes_joints_flexible(tmp_path):
     """Claim: ``robot.flexible`` in a problem file gives the robot above (the motor keeps the
     joint's effort limit, and joint options may name the spring); bad input is refused naming the
-    field and the joint: an unknown joint, a passive joint, a rotor inertia of 0 (the schema)."""
+    field and the joint: an unknown joint, a passive joint, a rotor inertia of 0 (the schema); and
+    in Python a prismatic joint, a joint made flexible twice, a taken rotor link name, k = 0."""
     p = Problem.from_yaml(ROOT / "problems" / "flexible_joint_swing_up.yaml")
     robot = load_robot(p)
     assert robot.joint_names == ["joint1", spring_joint("joint1")]
@@ -128,6 +129,14 @@ def test_the_problem_file_makes_joints_flexible(tmp_path):
         )
     with pytest.raises(RobotError, match="expected a revolute joint"):
         with_flexible_joints(robots.load("seed001_ppr"), {"joint1": FlexibleJoint(0.1, 1.0)})
+    flexible = with_flexible_joints(robots.load("single_link"), {"joint1": FlexibleJoint(JM, K)})
+    with pytest.raises(RobotError, match="already has a joint 'joint1_spring'"):
+        with_flexible_joints(flexible, {"joint1": FlexibleJoint(JM, K)})
+    taken = Robot.from_urdf(robots.load("single_link").urdf_xml.replace('"link1"', '"joint1_rotor"'))
+    with pytest.raises(RobotError, match="already has a link 'joint1_rotor'"):
+        with_flexible_joints(taken, {"joint1": FlexibleJoint(JM, K)})
+    with pytest.raises(RobotError, match="stiffness = 0"):
+        with_flexible_joints(robots.load("single_link"), {"joint1": FlexibleJoint(JM, 0.0)})
 
 
 def _reference_2_43(trajectory, N: int = 300) -> tuple[float, float]:

@@ -83,8 +83,8 @@ def with_flexible_joints(robot: Robot, joints: Mapping[str, FlexibleJoint]) -> R
     with the rotor inertia as its armature.
 
     Raises:
-        RobotError: an unknown, passive or prismatic joint, a spring joint's name taken, an
-            invalid value, a locked robot.
+        RobotError: an unknown, passive or prismatic joint, a spring joint's or rotor link's
+            name taken, an invalid value, a locked robot.
     """
     if robot.locked_joints:
         raise RobotError("with_flexible_joints: make joints flexible before locking any")
@@ -105,7 +105,12 @@ def with_flexible_joints(robot: Robot, joints: Mapping[str, FlexibleJoint]) -> R
         if spring_joint(name) in robot.joint_names:
             raise RobotError(f"flexible joint '{name}': the robot already has a joint '{spring_joint(name)}'")
         specs[name] = spec.checked(name)
-    root = ET.fromstring(robot.urdf_xml)
+    # comments kept: they name the sources of the built-in robots
+    root = ET.fromstring(robot.urdf_xml, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    links = {link.get("name") for link in root.findall("link")}
+    for name in specs:
+        if f"{name}_rotor" in links:
+            raise RobotError(f"flexible joint '{name}': the robot already has a link '{name}_rotor'")
     for joint in root.findall("joint"):  # not the <joint> references of <transmission>
         if joint.get("name") in specs:
             _split(root, joint)
