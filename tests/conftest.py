@@ -32,6 +32,7 @@ GROUP_SECONDS = {
     "notebook-03_planar_passive_first_joint": 45,
     "zoo-realaigym_acrobot": 40,
     "test_flexible": 35,
+    "notebook-06_beyond_rigid_chains": 30,
 }
 
 

@@ -20,6 +20,7 @@ MIN_ASSERTS = {
     "03_planar_passive_first_joint": 20,
     "04_nmpc": 3,
     "05_brakes_and_obstacles": 12,
+    "06_beyond_rigid_chains": 8,
 }
 
 
