@@ -77,3 +77,27 @@ def test_the_refinement_stops_where_the_residual_stops_falling():
     assert len(kept) == 1 and kept[0].label.endswith("kept 194 intervals)"), [s.label for s in kept]
     assert perturbed.solution.disc.N == reference.solution.disc.N == 194
     assert perturbed.solution.T == pytest.approx(reference.solution.T, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_a_refinement_that_stops_above_its_tolerance_says_so(tmp_path, capsys):
+    """Claim: when the refinement ends with its residual above the tolerance (here Spong's
+    shipped problem refined to 1e-9 N m in one round: 1.5e-7 is left), `planner solve` says so in
+    its log, with the residual; refined to 1e-6 in one round it meets the tolerance and the line
+    is not there (the damaged twin: a message that always or never shows fails one of the two)."""
+    from planner.cli import main
+
+    text = (Path(__file__).parents[1] / "problems" / "spong_acrobot_min_time.yaml").read_text()
+    logs = {}
+    for tolerance in ("1.0e-9", "1.0e-6"):
+        path = tmp_path / f"spong_{tolerance}.yaml"
+        path.write_text(
+            text.replace(
+                "mesh_refinement: {tolerance: 1.0e-7}",
+                f"mesh_refinement: {{tolerance: {tolerance}, max_rounds: 1}}",
+            )
+        )
+        assert main(["solve", str(path), "--out", str(tmp_path / tolerance)]) == 0
+        logs[tolerance] = " ".join(capsys.readouterr().err.split())
+    assert "above the tolerance: the refinement stopped" in logs["1.0e-9"], logs["1.0e-9"][-400:]
+    assert "above the tolerance" not in logs["1.0e-6"]

@@ -182,6 +182,14 @@ def refine_verify(
         degree = getattr(solution.disc.method, "degree", None)
         of = f" of degree {degree}" if degree is not None else ""
         log(f"  {solution.disc.N} intervals{of}, T = {solution.T:.6g} s")
+        samples = tr.mesh_refinement.samples_per_interval
+        residual = float(solver.interval_residuals(solution, samples).max(initial=0.0))
+        if solution.success and residual > tolerance:
+            log(
+                f"  the residual stays at {residual:.3g} N m, above the tolerance: the refinement "
+                "stopped (its rounds or intervals ran out, or splitting no longer lowered it; "
+                "summary.json's steps)"
+            )
     trajectory = trajectory_of(task, solution)
     return Planned(solution, trajectory, verify_plan(problem, task, trajectory, solution.T))
 
