@@ -28,7 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "problems" / "flexible_joint_swing_up.yaml"
 M, LC, G = 1.0, 0.5, 9.81
 I_PIVOT = M / 12 + M * LC**2  # the built-in single_link: a uniform 1 kg, 1 m rod
-JM, K, U_MAX, W = 0.05, 20.0, 3.0, 0.0111  # the shipped file's rotor, spring, bound and weight
+_FILE = Problem.from_yaml(SHIPPED)  # its rotor, spring, torque bound and effort weight, read once
+JM, K = _FILE.robot.flexible["joint1"].rotor_inertia, _FILE.robot.flexible["joint1"].stiffness
+U_MAX, W = _FILE.robot.joints["joint1"].effort_limit, _FILE.objective.effort
 
 
 def _rate(x, u):
@@ -83,7 +85,7 @@ def main() -> None:
     parser.add_argument("--starts", type=int, default=60)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    problem = Problem.from_yaml(SHIPPED)
+    problem = _FILE
     walls, result = [], None
     for _ in range(args.repeat):
         result = plan(problem)

@@ -263,6 +263,10 @@ class Robot:
         dof = self._dof_of_joint()
         self.actuated_v = np.array([i for n in self.actuated for i in dof[n]], dtype=int)
         self.passive_v = np.array([i for n in self.passive for i in dof[n]], dtype=int)
+        self._revolute = np.zeros(self.nv, dtype=bool)
+        for joint in model.joints[1:]:
+            if joint.nv == 1 and joint.shortname().startswith("JointModelR"):
+                self._revolute[joint.idx_v] = True
         self.B = np.zeros((self.nv, len(self.actuated_v)))
         self.B[self.actuated_v, np.arange(len(self.actuated_v))] = 1.0
 
@@ -453,14 +457,7 @@ class Robot:
     def revolute(self) -> np.ndarray:
         """Per velocity coordinate: True for a revolute joint's angle [rad], False for a
         prismatic joint's position [m] (Pinocchio's joint types, one coordinate each)."""
-        mask = self.__dict__.get("_revolute")
-        if mask is None:  # read once: the controllers ask at every control sample
-            mask = np.zeros(self.nv, dtype=bool)
-            for joint in self.model.joints[1:]:
-                if joint.nv == 1 and joint.shortname().startswith("JointModelR"):
-                    mask[joint.idx_v] = True
-            self.__dict__["_revolute"] = mask
-        return mask.copy()
+        return self._revolute.copy()
 
     @property
     def angular_states(self) -> np.ndarray:

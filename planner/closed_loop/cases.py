@@ -121,9 +121,11 @@ def _params(pct: int) -> Callable[..., list[Case]]:
                     )
                 )
             every = Perturbations(
-                bodies=Perturbations.scale_all(s, s, bodies).bodies,
+                bodies={b: BodyScaling(mass=s, inertia=s) for b in bodies},
                 joints={
-                    j: JointScaling(stiffness=s if j in sprung else 1.0, armature=s) for j in sprung + rotors
+                    j: JointScaling(stiffness=s if j in sprung else 1.0, armature=s if j in rotors else 1.0)
+                    for j in bodies
+                    if j in sprung or j in rotors
                 },
             )
             what = "masses and inertias" + (", springs and rotors" if sprung or rotors else "")

@@ -114,9 +114,10 @@ class LQR(Controller):
         if K is None:
             K, self.P = lqr_gain(A, Bm, self.Q, self.R)
         self.K = np.atleast_2d(np.asarray(K, dtype=float))
+        self._angular = robot.angular_states
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        e = wrap_angles(x - self.x_eq, self.robot.nq, self.robot.angular_states)
+        e = wrap_angles(x - self.x_eq, self.robot.nq, self._angular)
         u = self.u_eq - self.K @ e
         self.log.append(t, u=u.tolist())
         return u

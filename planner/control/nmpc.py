@@ -200,6 +200,7 @@ class NMPC(Controller):
         self.hold = options.hold
         self.warmup_iterations = int(options.warmup_iterations)
         self.wrap = (not options.joint_limits) if options.wrap is None else bool(options.wrap)
+        self._angular = robot.angular_states
         Q = np.r_[np.full(nq, 10.0), np.ones(robot.nv)] if options.Q is None else options.Q
         self.Q = parse_matrix(Q, nx, "Q")
         self.R = parse_matrix(NMPCOptions.R if options.R is None else options.R, nu, "R")
@@ -427,7 +428,7 @@ class NMPC(Controller):
     def _measured(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
         if not self.wrap:
             return x.copy()
-        return x_ref + wrap_angles(x - x_ref, self.robot.nq, self.robot.angular_states)
+        return x_ref + wrap_angles(x - x_ref, self.robot.nq, self._angular)
 
     def _warm_start(self, t: float, x: np.ndarray, X_ref: np.ndarray, U_ref: np.ndarray):
         """The previous solution shifted to t (tail: the reference inputs, propagated through F);

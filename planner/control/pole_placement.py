@@ -58,6 +58,7 @@ class PolePlacement(Controller):
         if len(poles) != robot.nx:
             raise InputError(f"pole placement: expected {robot.nx} poles, got {len(poles)}")
         self.robot = robot
+        self._angular = robot.angular_states
         self.trajectory = trajectory
         self.poles = list(poles)
         lin = linearization(robot)
@@ -76,14 +77,14 @@ class PolePlacement(Controller):
         self.K_hold = ackermann(A_eq, B_eq, self.poles)
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        traj, r = self.trajectory, self.robot
+        traj, nq = self.trajectory, self.robot.nq
         if t > traj.tf:
-            u = self.u_hold - self.K_hold @ wrap_angles(x - self.hold, r.nq, r.angular_states)
+            u = self.u_hold - self.K_hold @ wrap_angles(x - self.hold, nq, self._angular)
             self.log.append(t, u=u.tolist(), mode="hold")
             return u
         k = int(np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.K) - 1))
         e = x - traj.state_at(t)
-        e = wrap_angles(e, r.nq, r.angular_states)
+        e = wrap_angles(e, nq, self._angular)
         u = traj.u_at(t) - self.K[k] @ e
         self.log.append(t, u=u.tolist(), mode="track", gain=float(np.linalg.norm(self.K[k])))
         return u
