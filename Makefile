@@ -13,7 +13,7 @@ STAMP := $(VENV)/.planner-installed
 BRIDGE := planner/_bridge/CMakeLists.txt $(wildcard planner/_bridge/src/*.cpp planner/_bridge/src/*.hpp)
 BUILD_REQUIRES = $(shell $(PY) -c 'import tomllib; print(" ".join(repr(r) for r in tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
 
-.PHONY: demo test test-fast bench lint format clean install
+.PHONY: demo test test-fast bench lint format clean install browser
 
 # The same numbers on every x86-64 machine: on a CPU with AVX-512, numpy (2.x) computes exp, log,
 # log1p and others with Intel's SVML, whose results differ from glibc's in the last bit for about
@@ -45,12 +45,21 @@ demo: $(STAMP)
 # problems, handed out heaviest first in the order tests/conftest.py sorts them, which
 # --no-loadscope-reorder keeps).
 # The 30 slowest tests are listed at the end, so every CI log shows where the time goes.
-test: $(STAMP)
+# The browser tests of animation.html (tests/test_viewer.py) run Debian's Chromium; as root on a
+# Debian machine without it, `make test` installs it (apt-get install chromium: about 25 s). Where
+# it cannot, those tests skip and say why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
+	  { apt-get install -y -q chromium >/dev/null 2>&1 || { apt-get update -q >/dev/null 2>&1 && \
+	    apt-get install -y -q chromium >/dev/null 2>&1; }; }; } || \
+	  echo "make: no Chromium (Debian: apt-get install chromium); the browser tests will skip" >&2
+
+test: $(STAMP) browser
 	$(PY) -m pytest -n auto --dist loadgroup --no-loadscope-reorder --durations=30; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$status
 
 # The fast subset for iteration: everything but the slow reproductions.
-test-fast: $(STAMP)
+test-fast: $(STAMP) browser
 	$(PY) -m pytest -n auto --dist loadgroup --no-loadscope-reorder -m "not slow"
 
 bench: $(STAMP)

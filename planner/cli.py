@@ -129,13 +129,48 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from .checking import check, parse_column_map
 
     problem = _load_problem(args.problem)
-    report = check(args.trajectory, problem, column_map=parse_column_map(args.columns), hold=args.hold)
+    if args.format == "realaigym":
+        from .interchange import from_realaigym
+        from .tasks import load_robot
+
+        if args.columns:
+            raise InputError("--columns: not with --format realaigym, whose columns are fixed")
+        robot = load_robot(problem)
+        trajectory = from_realaigym(args.trajectory, robot.joint_names, robot.actuated)
+        report = check(
+            trajectory, problem, robot=robot, hold=args.hold, times=trajectory.knots, source=args.trajectory
+        )
+    else:
+        report = check(args.trajectory, problem, column_map=parse_column_map(args.columns), hold=args.hold)
     print(report.table())
     if report.ok:
         return 0
     for line in report.failure_lines():
         print(f"planner check: FAIL {line}", file=sys.stderr)
     return 1
+
+
+EXPORTS = {"realaigym": "trajectory_realaigym.csv", "ros": "trajectory_ros.mcap"}
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .interchange import to_realaigym, to_ros_mcap
+    from .trajectory import Trajectory
+
+    source = Path(args.source)
+    csv_path = source / "trajectory.csv" if source.is_dir() else source
+    if not csv_path.is_file():
+        raise InputError(f"export: '{csv_path}' does not exist (give a result directory or a trajectory CSV)")
+    trajectory = Trajectory.from_csv(csv_path)
+    out = Path(args.out) if args.out else csv_path.parent / EXPORTS[args.format]
+    if args.format == "realaigym":
+        to_realaigym(trajectory, out)
+        what = "RealAIGym CSV, their angles: pos1 = q1 - pi, pos2 = q2"
+    else:
+        to_ros_mcap(trajectory, out)
+        what = "ROS 2 MCAP: trajectory_msgs/msg/JointTrajectory on /joint_trajectory, /joint_states"
+    print(f"{csv_path} -> {out} ({len(trajectory.knots)} samples; {what})")
+    return 0
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
@@ -249,12 +284,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     study = robustness(problem, controllers=[args.controller], case_sets=["nominal"], progress=False)
     run = study.runs[0]
     out = Path(args.out) if args.out else Path("results") / f"{problem.name}_{args.controller}"
-    write_simulation(run, study.robot, out)
+    write_simulation(run, study.robot, out, problem=problem, plan=study.reference)
     print(
         f"{'success' if run.converged else 'failure'}: {args.controller} on {problem.name}, final error "
         f"{run.scores.final_error:.2e}, max |u| {run.scores.max_abs_u:.3g} N m -> {out}"
     )
     return 0 if run.converged else 1
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .output import problem_from_results, show
+    from .tasks.robot_from_problem import load_robot
+
+    directory = Path(args.result)
+    if not directory.is_dir():
+        raise InputError(f"result directory '{directory}' does not exist")
+    problem = _load_problem(args.problem) if args.problem else problem_from_results(directory)
+    if problem is None:
+        raise InputError(
+            f"result directory '{directory}': no problem recorded in its MCAP file; give --problem FILE"
+        )
+    written = show(directory, load_robot(problem), problem, gif=args.gif, mp4=args.mp4, view=args.view)
+    print(" ".join(str(p) for p in written.values()))
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -314,7 +366,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--hold", choices=["linear", "zoh"], default="linear", help="torques between samples (default linear)"
     )
+    p.add_argument(
+        "--format",
+        choices=["ours", "realaigym"],
+        default="ours",
+        help="the file's layout and angles: ours (default) or a RealAIGym CSV (q = 0 hanging down)",
+    )
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("export", help="write a plan's trajectory in another tool's format")
+    p.add_argument("source", help="result directory (its trajectory.csv) or a trajectory CSV of ours")
+    p.add_argument(
+        "--format",
+        required=True,
+        choices=sorted(EXPORTS),
+        help="realaigym: their CSV and angles; ros: a ROS 2 JointTrajectory in an MCAP file",
+    )
+    p.add_argument("--out", help=f"output file (default: next to the CSV, {' or '.join(EXPORTS.values())})")
+    p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser("show", help="3-D animation (animation.html, GIF, MP4) of a result directory")
+    p.add_argument("result", help="a result directory of solve or simulate (trajectory.csv, closed_loop.csv)")
+    p.add_argument("--problem", help="the problem file (default: the one recorded in the directory's MCAP)")
+    p.add_argument("--gif", action="store_true", help="also write animation.gif")
+    p.add_argument("--mp4", action="store_true", help="also write animation.mp4")
+    p.add_argument("--view", choices=["moving", "strobe"], default="moving", help="the GIF/MP4's view")
+    p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("schema", help="print the JSON Schema of problem files")
     p.set_defaults(func=_cmd_schema)

@@ -1,4 +1,5 @@
-"""Writing the results of a solve: summary.json, trajectory.csv, trajectory.mcap, plots.
+"""Writing the results of a solve: summary.json, trajectory.csv, trajectory.mcap, plots, and
+animation.html (the 3-D animation of :mod:`planner.viewer`).
 
 Every file is written atomically. A failed solve writes its summary (which says why) and removes
 trajectory files a previous run left in the directory, so no stale trajectory survives next to a
@@ -12,7 +13,7 @@ from pathlib import Path
 from ._atomic import write_atomic
 from ._json import json_dumps
 
-TRAJECTORY_FILES = ("trajectory.csv", "trajectory.mcap", "rewinding.csv")
+TRAJECTORY_FILES = ("trajectory.csv", "trajectory.mcap", "rewinding.csv", "animation.html")
 
 
 def write_outputs(result, directory: str | Path, summary: dict | None = None) -> dict[str, Path]:
@@ -30,10 +31,7 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
         if spec.csv:
             written["csv"] = traj.to_csv(directory / "trajectory.csv", times)
         if spec.mcap:
-            metadata = {
-                "problem": {"name": problem.name, "json": problem.model_dump_json()},
-                "summary": {"json": json_dumps(summary)},
-            }
+            metadata = {"problem": problem_metadata(problem), "summary": {"json": json_dumps(summary)}}
             written["mcap"] = traj.to_mcap(directory / "trajectory.mcap", times, metadata)
         if spec.rewinding and result.rewinding is not None:
             rw = result.rewinding.trajectory
@@ -46,6 +44,14 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
             compare = [("rewinding", result.rewinding.trajectory)] if result.rewinding is not None else []
             for path in plot_trajectory(traj, result.robot, directory, compare=compare):
                 written[path.stem] = path
+        if spec.animation:
+            from .viewer import Motion
+
+            motions = [Motion("plan", traj)]
+            if result.rewinding is not None:
+                motions.append(Motion("rewinding", result.rewinding.trajectory, 0.35))
+            info = [f"{problem.name}: {summary['status']}", _plan_line(summary)]
+            written["animation"] = write_animation_of(result.robot, problem, motions, directory, info)
     else:
         for name in TRAJECTORY_FILES:
             (directory / name).unlink(missing_ok=True)
@@ -53,9 +59,39 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
     return written
 
 
-def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
+def problem_metadata(problem) -> dict[str, str]:
+    """The MCAP metadata record of a problem: its name, its content, and its file (so that
+    ``planner show`` finds the URDF a relative path names)."""
+    record = {"name": problem.name, "json": problem.model_dump_json()}
+    if problem.path is not None:
+        record["file"] = str(Path(problem.path).resolve())
+    return record
+
+
+def _plan_line(summary: dict) -> str:
+    T, cost = summary.get("final_time"), summary.get("cost")
+    if T is None:
+        return ""
+    return f"T = {T:.6g} s, cost = {cost:.6g}" if cost is not None else f"T = {T:.6g} s"
+
+
+def write_animation_of(
+    robot, problem, motions, directory: str | Path, info=(), name: str = "animation.html"
+) -> Path:
+    """Write ``animation.html`` in ``directory``: the motions (:class:`planner.viewer.Motion`) of
+    ``robot`` among ``problem``'s obstacles (``problem`` may be None)."""
+    from .viewer import robot_scene, write_animation
+
+    scene = robot_scene(robot, problem)
+    title = f"{robot.name}" if problem is None else f"{problem.name} ({robot.name})"
+    return write_animation(Path(directory) / name, scene, motions, title=title, info=[i for i in info if i])
+
+
+def write_simulation(run, robot, directory: str | Path, problem=None, plan=None) -> dict[str, Path]:
     """Write one closed-loop run (:class:`planner.closed_loop.Run`): closed_loop.csv, .mcap, the
-    controller log (controller_log.csv), scores.json and plots."""
+    controller log (controller_log.csv), scores.json, plots, and animation.html (the closed loop,
+    with the ``plan`` trajectory it tracked overlaid when given; ``problem``: its obstacles, and
+    its record in the MCAP file)."""
     import csv
     import io
 
@@ -73,7 +109,8 @@ def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
                     "case": run.case,
                     "status": result.status,
                     "seed": str(result.seed),
-                }
+                },
+                **({"problem": problem_metadata(problem)} if problem is not None else {}),
             },
         ),
     }
@@ -92,6 +129,14 @@ def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
 
     for path in plot_trajectory(traj, robot, directory):
         written[path.stem] = path
+    if problem is None or problem.outputs.animation:
+        from .viewer import Motion
+
+        motions = [Motion("closed loop", traj)]
+        if plan is not None:
+            motions.append(Motion("plan", plan, 0.35))
+        info = [f"{run.controller}, case {run.case}: {result.status}"]
+        written["animation"] = write_animation_of(robot, problem, motions, directory, info)
     summary = {
         "controller": run.controller,
         "case": run.case,
@@ -102,4 +147,75 @@ def write_simulation(run, robot, directory: str | Path) -> dict[str, Path]:
         "scores": run.scores.as_dict(),
     }
     written["scores"] = write_atomic(directory / "scores.json", json_dumps(summary) + "\n")
+    return written
+
+
+RESULT_TRAJECTORIES = (("trajectory.csv", "plan"), ("closed_loop.csv", "closed loop"))
+"""The trajectory files ``planner show`` draws from a result directory, with their labels."""
+
+
+def problem_from_results(directory: str | Path):
+    """The problem recorded in a result directory's MCAP file (trajectory.mcap or
+    closed_loop.mcap), with its file (for relative URDF paths); None if none is recorded.
+
+    Raises:
+        InputError: a recorded problem that does not validate.
+    """
+    from . import _mcap
+    from .errors import InputError
+    from .problem import Problem
+
+    directory = Path(directory)
+    for name in ("trajectory.mcap", "closed_loop.mcap"):
+        path = directory / name
+        if not path.is_file():
+            continue
+        record = _mcap.read_metadata(path).get("problem")
+        if not record or "json" not in record:
+            continue
+        try:
+            problem = Problem.model_validate_json(record["json"])
+        except ValueError as exc:
+            raise InputError(f"{path}: the recorded problem does not validate ({exc})") from None
+        if record.get("file"):
+            problem._path = Path(record["file"])
+        return problem
+    return None
+
+
+def show(
+    directory: str | Path, robot, problem=None, *, gif: bool = False, mp4: bool = False, view: str = "moving"
+) -> dict[str, Path]:
+    """``planner show``: animation.html (and animation.gif / .mp4) of the trajectories a result
+    directory holds (trajectory.csv: the plan; closed_loop.csv: a closed-loop run), overlaid.
+
+    Raises:
+        InputError: the directory has neither trajectory file, or one does not fit the robot.
+    """
+    from .errors import InputError
+    from .trajectory import Trajectory
+    from .viewer import Motion
+
+    directory = Path(directory)
+    found = [(directory / f, label) for f, label in RESULT_TRAJECTORIES if (directory / f).is_file()]
+    if not found:
+        names = " or ".join(f for f, _ in RESULT_TRAJECTORIES)
+        raise InputError(f"result directory '{directory}': no {names} to show")
+    motions = []
+    for path, label in sorted(found, key=lambda item: item[1] != "closed loop"):
+        traj = Trajectory.from_csv(path)
+        if list(traj.joint_names) != list(robot.joint_names):
+            raise InputError(
+                f"{path}: joints {list(traj.joint_names)} are not those of robot '{robot.name}' "
+                f"({list(robot.joint_names)})"
+            )
+        motions.append(Motion(label, traj, 1.0 if not motions else 0.4))
+    written = {"animation": write_animation_of(robot, problem, motions, directory, [str(directory)])}
+    if gif or mp4:
+        from .viewer import robot_scene, write_video
+
+        scene = robot_scene(robot, problem)
+        for flag, suffix in ((gif, ".gif"), (mp4, ".mp4")):
+            if flag:
+                written[suffix[1:]] = write_video(directory / f"animation{suffix}", scene, motions, view=view)
     return written

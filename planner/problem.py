@@ -976,6 +976,9 @@ class OutputSpec(StrictModel):
     csv: bool = Field(True, description="write trajectory.csv [-]")
     mcap: bool = Field(True, description="write trajectory.mcap [-]")
     plots: bool = Field(True, description="write PNG plots [-]")
+    animation: bool = Field(
+        True, description="write animation.html, the plan in 3-D (a self-contained page) [-]"
+    )
     sample_period: Number = Field(1e-3, gt=0, description="time step of the CSV and MCAP samples [s]")
     rewinding: bool = Field(
         True, description="also write the rewinding trajectory (rewinding.csv) when computed [-]"

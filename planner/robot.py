@@ -242,9 +242,13 @@ class Robot:
         gravity: np.ndarray,
         locked: Mapping[str, float] | None = None,
         limit_notes: Mapping[str, str] | None = None,
+        source_dir: Path | None = None,
     ) -> None:
         self.name = name
         self.urdf_xml = urdf_xml
+        self.source_dir = source_dir
+        """The directory of the URDF file the robot was read from (None for URDF text): where
+        relative and ``package://`` mesh file names are looked up (:mod:`planner.viewer`)."""
         self.model = model
         self.gravity = np.asarray(gravity, dtype=float)
         self.model.gravity.linear = self.gravity
@@ -363,6 +367,7 @@ class Robot:
             joints=joints,
             gravity=_gravity_vector(gravity),
             limit_notes=notes,
+            source_dir=None if label == "URDF text" else Path(path_or_xml).resolve().parent,
         )
 
     def with_options(
@@ -392,6 +397,7 @@ class Robot:
             joints=joints,
             gravity=self.gravity,
             limit_notes={n: t for n, t in self._limit_notes.items() if n not in overridden},
+            source_dir=self.source_dir,
         )
 
     def locked(self, joints: str | Sequence[str], at: float | Sequence[float] = 0.0) -> Robot:
@@ -420,6 +426,7 @@ class Robot:
             gravity=self.gravity,
             locked=locked,
             limit_notes=self._limit_notes,
+            source_dir=self.source_dir,
         )
 
     @staticmethod

@@ -23,6 +23,7 @@ Claims checked, each against a reference that does not share the planner's code:
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -272,7 +273,10 @@ def _written(result, tmp_path: Path) -> Path:
     from planner.output import write_outputs
 
     out = tmp_path / "plan"
-    write_outputs(result, out)
+    written = write_outputs(result, out)
+    page = written["animation"].read_text()
+    meta = json.loads(page.split("var meta = ", 1)[1].split(";\n", 1)[0])
+    assert meta["obstacles"] == len(result.problem.scene.obstacles) == 2  # the scene's obstacles drawn
     return out / "trajectory.csv"
 
 

@@ -31,6 +31,7 @@ UPSTREAM: dict[str, set[str]] = {
     "ocp": BASE | {"codegen"},
     "_mcap": BASE,
     "trajectory": BASE | {"_mcap"},
+    "interchange": BASE | {"robot", "trajectory", "_mcap"},
     "methods": BASE | {"robot", "robots", "trajectory", "codegen"},
     "tasks": BASE | {"problem", "robot", "robots", "ocp"},
     "checking": BASE | {"problem", "robot", "robots", "tasks", "trajectory"},
@@ -43,7 +44,8 @@ UPSTREAM: dict[str, set[str]] = {
     | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking"},
     "robustness": BASE | {"problem", "tasks", "planning", "closed_loop"},
     "plot": BASE,
-    "output": BASE | {"plot", "trajectory"},
+    "viewer": BASE | {"problem", "robot", "robots", "trajectory"},
+    "output": BASE | {"plot", "trajectory", "problem", "viewer", "_mcap"},
     "cli": None,  # the command line may use every room
     "__init__": None,
 }

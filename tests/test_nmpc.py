@@ -5,6 +5,7 @@ upright from perturbed states, (c) book 4.6 on the planar PAA (NMPC plans, FTSM 
 from __future__ import annotations
 
 import csv
+import json
 import warnings
 from pathlib import Path
 
@@ -145,7 +146,9 @@ def test_a_nmpc_tracks_the_swing_up_in_every_10_percent_case(tmp_path):
     assert nominal.scores.final_error < 1e-6 and nominal.scores.max_abs_u <= 8.0 + 1e-12
     assert not any(row["fallback"] for r in nmpc for row in r.result.controller_log)
 
-    written = write_simulation(nominal, study.robot, tmp_path)
+    written = write_simulation(nominal, study.robot, tmp_path, problem, plan=study.reference)
+    meta = json.loads(written["animation"].read_text().split("var meta = ", 1)[1].split(";\n", 1)[0])
+    assert sorted(meta["parts"]) == ["closed loop", "plan"]  # the plan it tracked, overlaid
     with open(written["log"]) as f:
         rows = list(csv.DictReader(f))
     assert {"t", "solve_time", "iterations", "status", "fallback"} <= set(rows[0])

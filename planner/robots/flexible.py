@@ -128,6 +128,7 @@ def with_flexible_joints(robot: Robot, joints: Mapping[str, FlexibleJoint]) -> R
         joints=properties,
         gravity=robot.gravity,
         limit_notes=_notes(robot),
+        source_dir=robot.source_dir,
     )
 
 

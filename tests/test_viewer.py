@@ -1,0 +1,302 @@
+"""animation.html (issue 17, items 1 and 2): the scene it draws, and the page in a real browser.
+
+The browser is Debian's Chromium driven by Playwright (`make test` installs the `chromium` package
+where apt-get can; the README has the line). The page is opened from a ``file://`` path with every
+non-file request refused, played to its end, and photographed at t = 0 and t = T; the pixels are
+checked where the robot was and went (projected by the page's own camera), not as a whole.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner import robots
+from planner.cli import main
+from planner.errors import InputError
+from planner.problem import Problem
+from planner.trajectory import Trajectory
+from planner.viewer import Motion, animation_html, robot_scene, write_animation
+
+pytestmark = pytest.mark.xdist_group("viewer")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def swing(robot, T=2.0, n=41, q0=None, q1=None) -> Trajectory:
+    """A smooth rest-to-rest motion from q0 to q1 (default: hanging to upright for link 1)."""
+    t = np.linspace(0.0, T, n)
+    q0 = np.zeros(robot.nq) if q0 is None else np.asarray(q0, float)
+    q1 = np.zeros(robot.nq) if q1 is None else np.asarray(q1, float)
+    s = t / T
+    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dblend = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+    ddblend = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+    d = q1 - q0
+    q = q0 + blend[:, None] * d
+    v = dblend[:, None] * d
+    a = ddblend[:, None] * d
+    u = np.column_stack([np.sin(2 * t + k) for k in range(robot.nu)])
+    return Trajectory.of_robot(robot, t, q, v, a, u)
+
+
+def spong_swing():
+    robot = robots.load("spong_acrobot")
+    return robot, swing(robot, q0=[np.pi, 0.0], q1=[0.0, 0.0])
+
+
+# ------------------------------------------------------------------------------------- scene
+def test_scene_capsules_follow_forward_kinematics():
+    """Links without URDF visuals are drawn as the collision capsules, placed by Pinocchio: at
+    q = (pi, 0) Spong's Acrobot hangs, so link 2's far end is at z = -3 m (1e-12 m); the radius
+    default is 3 % of the 3 m reach (1e-12)."""
+    robot, _ = spong_swing()
+    scene = robot_scene(robot)
+    assert scene.links == ["link1", "link2"] and not scene.visuals and not scene.notes
+    ends = scene.segment_ends(np.array([np.pi, 0.0]))
+    assert ends.shape == (1, 2, 2, 3)
+    np.testing.assert_allclose(ends[0, 1, 1], [0.0, 0.0, -3.0], atol=1e-12)
+    np.testing.assert_allclose(ends[0, 0, 0], [0.0, 0.0, 0.0], atol=1e-12)
+    assert scene.reach() == pytest.approx(3.0, abs=1e-12)
+    assert [s.radius for s in scene.segments] == pytest.approx([0.09, 0.09], abs=1e-12)
+
+
+def _stl_box(path: Path, size=(0.1, 0.1, 0.1)) -> Path:
+    """A binary STL of a box (12 triangles)."""
+    x, y, z = (s / 2 for s in size)
+    corners = np.array([[sx * x, sy * y, sz * z] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    faces = [
+        (0, 1, 3),
+        (0, 3, 2),
+        (4, 6, 7),
+        (4, 7, 5),
+        (0, 4, 5),
+        (0, 5, 1),
+        (2, 3, 7),
+        (2, 7, 6),
+        (0, 2, 6),
+        (0, 6, 4),
+        (1, 5, 7),
+        (1, 7, 3),
+    ]
+    data = bytearray(b"planner test box".ljust(80, b" ") + struct.pack("<I", len(faces)))
+    for f in faces:
+        data += struct.pack("<3f", 0, 0, 0)
+        for i in f:
+            data += struct.pack("<3f", *corners[i])
+        data += b"\0\0"
+    path.write_bytes(bytes(data))
+    return path
+
+
+URDF = """<robot name="vis">
+  <material name="red"><color rgba="1 0 0 1"/></material>
+  <link name="world"/>
+  <joint name="j1" type="revolute"><parent link="world"/><child link="a"/><axis xyz="0 1 0"/>
+    <limit effort="5" velocity="0" lower="-10" upper="10"/></joint>
+  <link name="a">
+    <inertial><origin xyz="0 0 0.25"/><mass value="1"/>
+      <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.25"/><geometry><box size="0.05 0.05 0.5"/></geometry>
+      <material name="red"/></visual>
+  </link>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 1 0"/>
+    <limit effort="5" velocity="0" lower="-10" upper="10"/></joint>
+  <link name="b">
+    <inertial><origin xyz="0 0 0.25"/><mass value="1"/>
+      <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.5"/><geometry><mesh filename="MESH"/></geometry></visual>
+  </link>
+</robot>
+"""
+
+
+def test_scene_reads_urdf_visuals_meshes_and_falls_back_with_a_note(tmp_path):
+    """A URDF's <visual> box is drawn at its size and colour, placed at its origin in the link's
+    frame (1e-12 m); an STL mesh next to the URDF is read (relative path); a mesh that is not
+    there makes its link a capsule and a note names the file. The damaged case is the missing
+    mesh: the link's visual is refused and the capsule takes its place."""
+    _stl_box(tmp_path / "tip.stl")
+    urdf = tmp_path / "vis.urdf"
+    urdf.write_text(URDF.replace("MESH", "tip.stl"))
+    robot = robots.load(str(urdf))
+    scene = robot_scene(robot, urdf_dir=tmp_path)
+    kinds = {(v.link, v.kind) for v in scene.visuals}
+    assert kinds == {("a", "box"), ("b", "mesh")} and not scene.segments and not scene.notes
+    box = next(v for v in scene.visuals if v.kind == "box")
+    assert box.size == (0.05, 0.05, 0.5) and box.color == (1.0, 0.0, 0.0, 1.0)
+    poses = scene.visual_poses(np.array([np.pi / 2, 0.0]))
+    np.testing.assert_allclose(poses[0, 0, :3, 3], [0.25, 0.0, 0.0], atol=1e-12)  # +z turned to +x
+    np.testing.assert_allclose(poses[0, 1, :3, 3], [1.0, 0.0, 0.0], atol=1e-12)
+
+    urdf.write_text(URDF.replace("MESH", "missing.stl"))
+    damaged = robot_scene(robots.load(str(urdf)), urdf_dir=tmp_path)
+    assert [v.link for v in damaged.visuals] == ["a"]
+    assert [s.link for s in damaged.segments] == ["b"]
+    assert any("missing.stl" in n and "not found" in n for n in damaged.notes)
+    ends = damaged.segment_ends(np.array([0.0, 0.0]))  # no child: joint to twice the COM
+    np.testing.assert_allclose(ends[0, 0], [[0, 0, 0.5], [0, 0, 1.0]], atol=1e-12)
+    html = animation_html(damaged, [Motion("plan", swing(damaged.robot, q1=[1.0, 0.5]))])
+    assert "missing.stl" in html
+
+
+def test_scene_reads_package_meshes_of_example_robot_data():
+    """example-robot-data's UR5 names its meshes package://example-robot-data/...: all seven of
+    its visual DAE files are found from the URDF's own directory, with no note."""
+    scene = robot_scene(robots.load("example-robot-data:ur5"))
+    assert len(scene.visuals) == 7 and {v.kind for v in scene.visuals} == {"mesh"} and not scene.notes
+    assert all(v.mesh.is_file() and v.mesh.suffix == ".dae" for v in scene.visuals)
+
+
+def test_scene_obstacles_of_a_problem():
+    """The problem's planar obstacles become prisms around the robot's plane (seed 003's two
+    discs, in the x-y plane: their 48 vertices lie on the circle, 1e-12 m)."""
+    problem = Problem.from_yaml(ROOT / "problems" / "seed003_obstacles_min_time.yaml")
+    from planner.tasks.robot_from_problem import load_robot
+
+    scene = robot_scene(load_robot(problem), problem)
+    specs = problem.scene.obstacles
+    assert len(scene.obstacles) == len(specs)
+    for ob, spec in zip(scene.obstacles, specs, strict=True):
+        assert ob.kind == "prism"
+        if spec.type == "circle":
+            r = np.linalg.norm(ob.vertices[:, :2] - np.asarray(spec.center), axis=1)
+            np.testing.assert_allclose(r, spec.radius, atol=1e-12)
+        vertices, faces = ob.triangles()
+        assert faces.max() == len(vertices) - 1
+
+
+def test_animation_refuses_a_trajectory_of_another_robot():
+    """A trajectory whose positions do not fit the robot is an InputError naming both."""
+    robot, _ = spong_swing()
+    other = robots.load("planar_paa")
+    with pytest.raises(InputError, match="3 positions.*spong_acrobot"):
+        animation_html(robot_scene(robot), [Motion("plan", swing(other))])
+    with pytest.raises(InputError, match="no trajectory"):
+        animation_html(robot_scene(robot), [])
+
+
+# ------------------------------------------------------------------------------------ browser
+def _chromium() -> str | None:
+    return os.environ.get("PLANNER_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    exe = _chromium()
+    if exe is None:
+        pytest.skip(
+            "no Chromium on this machine (Debian: apt-get install chromium; `make test` does it as root)"
+        )
+    playwright = pytest.importorskip("playwright.sync_api")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(
+            executable_path=exe,
+            args=["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+        )
+        yield b
+        b.close()
+
+
+def _open(browser, path: Path):
+    page = browser.new_page(viewport={"width": 1200, "height": 700})
+    requests, errors = [], []
+    page.on("request", lambda r: requests.append(r.url))
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.route(
+        "**/*",
+        lambda route: (
+            route.continue_() if route.request.url.startswith(("file:", "data:")) else route.abort()
+        ),
+    )
+    page.goto(path.resolve().as_uri())
+    page.wait_for_function("window.planner !== undefined", timeout=30000)
+    return page, requests, errors
+
+
+def _view_pixels(page, t: float) -> np.ndarray:
+    from io import BytesIO
+
+    from PIL import Image
+
+    page.evaluate(f"planner.seek({t!r})")
+    page.wait_for_timeout(250)
+    return np.asarray(Image.open(BytesIO(page.screenshot())).convert("RGB")).astype(int)
+
+
+def _moved(a: np.ndarray, b: np.ndarray, xy, r: int = 3) -> bool:
+    x, y = (int(round(c)) for c in xy)
+    return bool(
+        np.abs(a[y - r : y + r + 1, x - r : x + r + 1] - b[y - r : y + r + 1, x - r : x + r + 1]).max() > 40
+    )
+
+
+def test_animation_plays_in_chromium_and_shows_the_motion(browser, tmp_path):
+    """The page, opened from disk with the network refused, makes no request but file: and data:,
+    raises no error, has every part of both motions (plan and closed loop: 2 links x 3 parts each),
+    lasts T = 2 s (1e-9), plays to its end at 4x speed (the clock stops at T, 1e-6 s), and its
+    pictures at t = 0 and t = T differ at the middle of link 2 where it hung and where it stands
+    (projected by the page's camera; a 7x7 patch, a colour change > 40 of 255), and agree at the
+    view's corner. The damaged case is a motion that does not move (q0 = q1): the same pixels
+    then agree, so the check fails on a page that does not animate."""
+    robot, traj = spong_swing()
+    scene = robot_scene(robot)
+    path = write_animation(
+        tmp_path / "animation.html", scene, [Motion("plan", traj), Motion("closed loop", traj, 0.4)]
+    )
+    page, requests, errors = _open(browser, path)
+    assert not errors, errors
+    assert all(u.startswith(("file:", "data:")) for u in requests), requests
+    parts = page.evaluate("planner.parts")
+    assert sorted(parts) == ["closed loop", "plan"] and all(len(p) == 6 for p in parts.values())
+    assert all(page.evaluate(f"planner.found({p!r})") for ps in parts.values() for p in ps)
+    assert not page.evaluate("planner.found('/planner/motion0/link9')")
+    assert page.evaluate("planner.duration") == pytest.approx(2.0, abs=1e-9)
+
+    mid = scene.segment_ends(np.array([[np.pi, 0.0], [0.0, 0.0]]))[:, 1].mean(axis=1)  # link 2's middle
+    hung, stood = (page.evaluate(f"planner.project({list(map(float, p))})") for p in mid)
+    first, last = _view_pixels(page, 0.0), _view_pixels(page, 2.0)
+    assert stood[1] < hung[1] - 100  # upright is higher on the screen than hanging
+    assert _moved(first, last, hung) and _moved(first, last, stood)
+    assert not _moved(first, last, (20, 680))
+
+    page.evaluate("viewer.animator.mixer.timeScale = 4; planner.seek(0); planner.play()")
+    page.wait_for_function("!planner.playing()", timeout=20000)
+    assert page.evaluate("planner.time()") == pytest.approx(2.0, abs=1e-6)
+    page.close()
+
+    still = swing(robot, q0=[np.pi, 0.0], q1=[np.pi, 0.0])
+    path = write_animation(tmp_path / "still.html", scene, [Motion("plan", still)])
+    page, _, _ = _open(browser, path)
+    first, last = _view_pixels(page, 0.0), _view_pixels(page, 2.0)
+    assert not _moved(first, last, hung) and not _moved(first, last, stood)
+    page.close()
+
+
+def test_planner_show_draws_a_result_directory(browser, tmp_path, capsys):
+    """`planner show DIR` on a directory holding a plan and a closed loop (trajectory.csv,
+    closed_loop.csv; the problem from --problem) writes animation.html with both motions; bad
+    input exits 2 with one line: a directory with no trajectory, one with no recorded problem."""
+    problem = ROOT / "problems" / "spong_acrobot_min_time.yaml"
+    robot, traj = spong_swing()
+    traj.to_csv(tmp_path / "trajectory.csv")
+    traj.to_csv(tmp_path / "closed_loop.csv")
+    assert main(["show", str(tmp_path), "--problem", str(problem)]) == 0
+    assert "animation.html" in capsys.readouterr().out
+    page, _, errors = _open(browser, tmp_path / "animation.html")
+    assert not errors and sorted(page.evaluate("planner.parts")) == ["closed loop", "plan"]
+    page.close()
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["show", str(empty), "--problem", str(problem)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no trajectory.csv or closed_loop.csv" in err
+    assert main(["show", str(tmp_path)]) == 2
+    assert "give --problem" in capsys.readouterr().err
