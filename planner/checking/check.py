@@ -240,6 +240,8 @@ def check(
     hold: str = "linear",
     simulate: bool = True,
     tolerances: Tolerances = DEFAULT_TOLERANCES,
+    times: np.ndarray | None = None,
+    source: str | None = None,
 ) -> CheckReport:
     """Check a trajectory (a :class:`Trajectory` or a CSV file) against a problem.
 
@@ -290,6 +292,10 @@ def check(
         hold: ``"zoh"`` or ``"linear"``: how the torques act between samples.
         simulate: re-simulate (six copies of the plant integrated together, about 2-5 s per 1000
             samples); without it the three simulation items are left out and a note says so.
+        times: where to sample a :class:`Trajectory` (default: the problem's uniform
+            ``outputs.sample_period`` grid); a trajectory read from another tool's file is
+            checked at its own samples with ``times=trajectory.knots``.
+        source: the report's name of a :class:`Trajectory` (default "trajectory").
 
     Raises:
         InputError: a missing file or column, joints that do not match the problem's robot, a
@@ -309,8 +315,13 @@ def check(
         raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
     braked = [] if brakes is None else brakes.joints
     if isinstance(trajectory, Trajectory):
-        times = trajectory.uniform_times(float(problem.outputs.sample_period))
-        s = samples_of_trajectory(trajectory, times, joints, actuated, braked)
+        if times is None:
+            times = trajectory.uniform_times(float(problem.outputs.sample_period))
+        s = samples_of_trajectory(trajectory, np.asarray(times, dtype=float), joints, actuated, braked)
+        if source is not None:
+            s = dataclasses.replace(s, source=source)
+    elif times is not None:
+        raise InputError("check: times applies to a Trajectory, not to a file (its samples are its times)")
     else:
         s = read_samples(trajectory, joints, actuated, column_map, braked)
     # the brake torques act as inputs of their joints: B u + S tau_b

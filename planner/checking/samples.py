@@ -9,7 +9,9 @@ from u, the brake torques and the robot's passive-force model, so that a file's 
 ``tau`` cannot vouch for themselves.
 
 A column map names, for a canonical column, the file's column: ``time=time,q1=pos1,v1=vel1,
-u2=tau2`` (a RealAIGym CSV ``time,pos1,pos2,vel1,vel2,tau1,tau2``). Canonical names are ``t``
+u2=tau2`` (the columns of a RealAIGym CSV ``time,pos1,pos2,vel1,vel2,tau1,tau2``, but not its
+angles, whose q = 0 hangs down: ``planner check --format realaigym`` maps those, through
+:func:`planner.interchange.from_realaigym`). Canonical names are ``t``
 (or ``time``), ``q_<joint>`` / ``v_<joint>`` / ``u_<joint>``, or the short ``q<k>``, ``v<k>``,
 ``u<k>`` with k the 1-based joint number in model order. Unmapped canonical columns keep their
 own names.
