@@ -1,9 +1,12 @@
 """MCAP files of trajectories: JSON messages with JSON schemas (readable by Foxglove and the
-``mcap`` reader), one message per sample on ``/joint_states`` and ``/torques``."""
+``mcap`` reader), one message per sample on ``/joint_states`` and ``/torques``; a caller may add
+its own topics to the same file (``extra``: Foxglove's frame transforms, scene entities,
+plottable torques and the URDF, from :func:`planner.viewer.foxglove.foxglove_topics`)."""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +42,20 @@ TORQUE_SCHEMA = {
 }
 
 
-def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[str, str]]) -> Path:
+TOPICS = ("/joint_states", "/torques")
+"""The planner's own topics (what :func:`read` reads back)."""
+
+
+def write(
+    trajectory,
+    path: Path,
+    times: np.ndarray,
+    metadata: dict[str, dict[str, str]],
+    extra: Callable[[Writer, object], None] | None = None,
+) -> Path:
+    """Write the samples of ``trajectory`` at ``times``, with ``metadata`` records, atomically;
+    ``extra(writer, samples)`` adds topics or attachments of the caller's to the open writer
+    (``samples``: :meth:`Trajectory.sample` at ``times``)."""
     s = trajectory.sample(times)
 
     def fill(f) -> None:
@@ -80,6 +96,8 @@ def write(trajectory, path: Path, times: np.ndarray, metadata: dict[str, dict[st
                 sequence=i,
                 data=json.dumps(torque).encode(),
             )
+        if extra is not None:
+            extra(writer, s)
         for name, record in metadata.items():
             writer.add_metadata(name, {str(k): str(v) for k, v in record.items()})
         writer.finish()
@@ -95,7 +113,7 @@ def read(path: Path) -> dict:
     joints: list[dict] = []
     torques: list[dict] = []
     with path.open("rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages():
+        for _schema, channel, message in make_reader(f).iter_messages(topics=list(TOPICS)):
             record = json.loads(message.data)
             (joints if channel.topic == "/joint_states" else torques).append(record)
     if len(joints) < 2 or len(torques) != len(joints):

@@ -13,7 +13,13 @@ from pathlib import Path
 from ._atomic import write_atomic
 from ._json import json_dumps
 
-TRAJECTORY_FILES = ("trajectory.csv", "trajectory.mcap", "rewinding.csv", "animation.html")
+TRAJECTORY_FILES = (
+    "trajectory.csv",
+    "trajectory.mcap",
+    "rewinding.csv",
+    "animation.html",
+    "foxglove_layout.json",
+)
 
 
 def write_outputs(result, directory: str | Path, summary: dict | None = None) -> dict[str, Path]:
@@ -28,11 +34,12 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
     if result.solved and result.trajectory is not None:
         traj = result.trajectory
         times = traj.uniform_times(spec.sample_period)
+        scene = _scene(result.robot, problem) if spec.mcap or spec.animation else None
         if spec.csv:
             written["csv"] = traj.to_csv(directory / "trajectory.csv", times)
         if spec.mcap:
             metadata = {"problem": problem_metadata(problem), "summary": {"json": json_dumps(summary)}}
-            written["mcap"] = traj.to_mcap(directory / "trajectory.mcap", times, metadata)
+            written.update(_mcap_with_foxglove(traj, scene, directory / "trajectory.mcap", times, metadata))
         if spec.rewinding and result.rewinding is not None:
             rw = result.rewinding.trajectory
             written["rewinding_csv"] = rw.to_csv(
@@ -51,7 +58,7 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
             if result.rewinding is not None:
                 motions.append(Motion("rewinding", result.rewinding.trajectory, 0.35))
             info = [f"{problem.name}: {summary['status']}", _plan_line(summary)]
-            written["animation"] = write_animation_of(result.robot, problem, motions, directory, info)
+            written["animation"] = write_animation_of(scene, problem, motions, directory, info)
     else:
         for name in TRAJECTORY_FILES:
             (directory / name).unlink(missing_ok=True)
@@ -75,14 +82,31 @@ def _plan_line(summary: dict) -> str:
     return f"T = {T:.6g} s, cost = {cost:.6g}" if cost is not None else f"T = {T:.6g} s"
 
 
-def write_animation_of(
-    robot, problem, motions, directory: str | Path, info=(), name: str = "animation.html"
-) -> Path:
-    """Write ``animation.html`` in ``directory``: the motions (:class:`planner.viewer.Motion`) of
-    ``robot`` among ``problem``'s obstacles (``problem`` may be None)."""
-    from .viewer import robot_scene, write_animation
+def _scene(robot, problem):
+    from .viewer import robot_scene
 
-    scene = robot_scene(robot, problem)
+    return robot_scene(robot, problem)
+
+
+def _mcap_with_foxglove(traj, scene, path: Path, times, metadata) -> dict[str, Path]:
+    """The MCAP file with Foxglove's topics (:mod:`planner.viewer.foxglove`), and beside it
+    ``foxglove_layout.json`` (a 3-D panel and the torque plot of the robot's actuated joints)."""
+    from .viewer.foxglove import foxglove_topics, write_layout
+
+    return {
+        "mcap": traj.to_mcap(path, times, metadata, extra=foxglove_topics(scene, traj)),
+        "foxglove_layout": write_layout(path.parent / "foxglove_layout.json", traj.actuated),
+    }
+
+
+def write_animation_of(
+    scene, problem, motions, directory: str | Path, info=(), name: str = "animation.html"
+) -> Path:
+    """Write ``animation.html`` in ``directory``: the motions (:class:`planner.viewer.Motion`)
+    drawn with ``scene`` (:func:`planner.viewer.robot_scene`; ``problem`` may be None)."""
+    from .viewer import write_animation
+
+    robot = scene.robot
     title = f"{robot.name}" if problem is None else f"{problem.name} ({robot.name})"
     return write_animation(Path(directory) / name, scene, motions, title=title, info=[i for i in info if i])
 
@@ -98,21 +122,19 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
     directory = Path(directory)
     result = run.result
     traj = result.trajectory
+    scene = _scene(robot, problem)
+    metadata = {
+        "run": {
+            "controller": run.controller,
+            "case": run.case,
+            "status": result.status,
+            "seed": str(result.seed),
+        },
+        **({"problem": problem_metadata(problem)} if problem is not None else {}),
+    }
     written = {
         "csv": traj.to_csv(directory / "closed_loop.csv", result.t),
-        "mcap": traj.to_mcap(
-            directory / "closed_loop.mcap",
-            result.t,
-            {
-                "run": {
-                    "controller": run.controller,
-                    "case": run.case,
-                    "status": result.status,
-                    "seed": str(result.seed),
-                },
-                **({"problem": problem_metadata(problem)} if problem is not None else {}),
-            },
-        ),
+        **_mcap_with_foxglove(traj, scene, directory / "closed_loop.mcap", result.t, metadata),
     }
     rows = result.controller_log
     if rows:
@@ -136,7 +158,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
         if plan is not None:
             motions.append(Motion("plan", plan, 0.35))
         info = [f"{run.controller}, case {run.case}: {result.status}"]
-        written["animation"] = write_animation_of(robot, problem, motions, directory, info)
+        written["animation"] = write_animation_of(scene, problem, motions, directory, info)
     summary = {
         "controller": run.controller,
         "case": run.case,
@@ -210,11 +232,11 @@ def show(
                 f"({list(robot.joint_names)})"
             )
         motions.append(Motion(label, traj, 1.0 if not motions else 0.4))
-    written = {"animation": write_animation_of(robot, problem, motions, directory, [str(directory)])}
+    scene = _scene(robot, problem)
+    written = {"animation": write_animation_of(scene, problem, motions, directory, [str(directory)])}
     if gif or mp4:
-        from .viewer import robot_scene, write_video
+        from .viewer import write_video
 
-        scene = robot_scene(robot, problem)
         for flag, suffix in ((gif, ".gif"), (mp4, ".mp4")):
             if flag:
                 written[suffix[1:]] = write_video(directory / f"animation{suffix}", scene, motions, view=view)

@@ -369,11 +369,15 @@ class Trajectory:
         path: str | Path,
         times: np.ndarray | None = None,
         metadata: dict[str, dict[str, str]] | None = None,
+        extra=None,
     ) -> Path:
         """Write JSON messages (JSON schemas) on ``/joint_states`` and ``/torques``, one per
-        sample, with ``metadata`` records (name -> string map), atomically."""
+        sample, with ``metadata`` records (name -> string map), atomically. ``extra(writer,
+        samples)`` adds the caller's topics to the file, e.g. Foxglove's ``/tf``, ``/scene``,
+        ``/actuator_torques`` and the URDF (:func:`planner.viewer.foxglove.foxglove_topics`)."""
 
-        return _mcap.write(self, Path(path), self.knots if times is None else times, metadata or {})
+        times = self.knots if times is None else times
+        return _mcap.write(self, Path(path), times, metadata or {}, extra=extra)
 
     @classmethod
     def from_mcap(cls, path: str | Path) -> Trajectory:
