@@ -146,6 +146,21 @@ def test_scene_reads_urdf_visuals_meshes_and_falls_back_with_a_note(tmp_path):
     assert "missing.stl" in html
 
 
+def test_scene_draws_a_carriage_as_a_ball_and_leaves_out_massless_frames():
+    """A link with no geometry and its mass at its origin is drawn as a ball there: the PPR's two
+    1 kg carriages sit at (q1, 0, 0) and (q1, q2, 0), and its link (1 m) ends 1 m from the second
+    at angle q3 (1e-12 m). The icebot's massless carriages are left out, each with a note."""
+    scene = robot_scene(robots.load("seed001_ppr"))
+    q = np.array([1.0, 2.0, 0.3])
+    ends = scene.segment_ends(q)[0]
+    assert [s.link for s in scene.segments] == ["carriage1", "carriage2", "link1"]
+    np.testing.assert_allclose(ends[0], [[1, 0, 0], [1, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(ends[1], [[1, 2, 0], [1, 2, 0]], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(ends[2, 1] - ends[2, 0]), 1.0, atol=1e-12)
+    icebot = robot_scene(robots.load("seed001_icebot"))
+    assert "carriage1" not in icebot.links and sum("no mass; not drawn" in n for n in icebot.notes) == 2
+
+
 def test_scene_reads_package_meshes_of_example_robot_data():
     """example-robot-data's UR5 names its meshes package://example-robot-data/...: all seven of
     its visual DAE files are found from the URDF's own directory, with no note."""

@@ -342,7 +342,8 @@ def robot_scene(
 def _drop_bare_links(robot: Robot, links: dict) -> list[str]:
     """Give the links that :func:`link_capsules` refuses (no visual, no collision element, no
     child joint or frame: an end link with no ``tip``) the segment from their origin to twice
-    their centre of mass, with a note; a link with its mass at its origin is not drawn."""
+    their centre of mass, with a note; a link with its mass at its origin (a carriage, a wheel)
+    is drawn as a ball there, and a massless one is not drawn."""
     from ..errors import RobotError
     from ..robots.collision import LinkGeometry, moving_links
 
@@ -358,11 +359,15 @@ def _drop_bare_links(robot: Robot, links: dict) -> list[str]:
             if name not in body or name in links:
                 raise
             frame = body[name]
-            com = frame.placement.inverse().act(model.inertias[frame.parentJoint].lever)
+            inertia = model.inertias[frame.parentJoint]
+            com = frame.placement.inverse().act(inertia.lever)
             if np.linalg.norm(com) > 1e-9:
                 links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], list(2.0 * com)])
                 notes.append(f"link '{name}': no geometry; drawn from its joint to twice its centre of mass")
+            elif inertia.mass > 0:
+                links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+                notes.append(f"link '{name}': no geometry and its mass at its origin; drawn as a ball there")
             else:
                 links[name] = LinkGeometry(collide=False)
-                notes.append(f"link '{name}': no geometry and its mass at its origin; not drawn")
+                notes.append(f"link '{name}': no geometry and no mass; not drawn")
     return notes
