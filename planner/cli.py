@@ -245,11 +245,21 @@ def _solve_time_lines(study) -> list[str]:
     return lines
 
 
+def _monte_carlo_lines(rates: dict) -> list[str]:
+    """One line per controller with Monte-Carlo runs: successes, runs, rate and its 95 % interval."""
+    return [
+        f"{name} monte carlo: {k}/{n} succeeded ({100 * k / n:.1f} %, 95 % Wilson interval "
+        f"{100 * lo:.1f}-{100 * hi:.1f} %)"
+        for name, (k, n, lo, hi) in rates.items()
+    ]
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from ._atomic import write_atomic
     from ._json import json_dumps
+    from .closed_loop.cases import success_rates
     from .robustness import robustness
 
     problem = _load_problem(args.problem)
@@ -262,14 +272,19 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     Console(width=None if sys.stdout.isatty() else 160).print(_study_table(study))
+    rates = success_rates(study.runs)
     if args.out:
         out = Path(args.out)
         rows = study.table()
-        write_atomic(out / "verify.json", json_dumps({"problem": problem.name, "runs": rows}) + "\n")
+        monte_carlo = {
+            name: {"successes": k, "runs": n, "wilson_95": [lo, hi]} for name, (k, n, lo, hi) in rates.items()
+        }
+        record = {"problem": problem.name, "runs": rows, "monte_carlo": monte_carlo}
+        write_atomic(out / "verify.json", json_dumps(record) + "\n")
         nominal = [r for r in study.runs if r.case == "nominal"]
         for run in nominal:
             run.result.trajectory.to_csv(out / f"closed_loop_{run.controller}.csv", run.result.t)
-    for line in _solve_time_lines(study):
+    for line in _solve_time_lines(study) + _monte_carlo_lines(rates):
         print(line)
     ok, total = study.successes()
     console.print(f"{ok}/{total} runs succeeded")

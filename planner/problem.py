@@ -1130,9 +1130,37 @@ ControllerName = Literal[
     "geometric_phase",
     "partition",
 ]
-CaseSet = Literal[
+CaseSetName = Literal[
     "nominal", "book_3_2", "book_3_2_parts", "params_10", "params_20", "delays", "impulse", "book_4_6"
 ]
+
+
+class MonteCarloNoiseSpec(StrictModel):
+    """Uniform measurement noise of a Monte-Carlo run (peak values; 0: none)."""
+
+    q: Number = Field(0.0, ge=0, description="peak noise on every measured position [rad or m]")
+    v: Number = Field(0.0, ge=0, description="peak noise on every measured velocity [rad/s or m/s]")
+
+
+class MonteCarloBody(StrictModel):
+    """Random cases: each run draws every body's mass and inertia (and every spring's stiffness
+    and rotor's inertia) uniformly within +-``params`` %, independently, and a control delay
+    uniformly in 0 ... ``delay`` samples; its measurement noise has a seed of its own."""
+
+    samples: int = Field(20, ge=1, le=100000, description="number of random runs per controller [-]")
+    seed: int = Field(0, description="seed of the draws (run i's noise: seed + i) [-]")
+    params: Number = Field(10.0, ge=0, lt=100, description="half-width of the parameter draws [%]")
+    noise: MonteCarloNoiseSpec = Field(default_factory=MonteCarloNoiseSpec)
+    delay: int = Field(0, ge=0, le=100, description="largest control delay drawn [control samples]")
+
+
+class MonteCarloSpec(StrictModel):
+    """``{monte_carlo: {...}}`` in ``verify.cases``."""
+
+    monte_carlo: MonteCarloBody
+
+
+CaseSet = CaseSetName | MonteCarloSpec
 
 
 class GeometricPhaseSpec(StrictModel):
@@ -1198,7 +1226,7 @@ class VerifySpec(StrictModel):
     control_dt: Number = Field(1e-3, gt=0, description="controller period [s]")
     cases: list[CaseSet] = Field(
         ["nominal", "book_3_2", "params_10", "params_20", "delays", "impulse"],
-        description="named case sets [-]",
+        description="named case sets, and {monte_carlo: {samples, seed, params, noise, delay}} [-]",
     )
     success_tolerance: Number = Field(1e-2, gt=0, description="final |x - x_goal| for success [rad, rad/s]")
     seed: int = Field(0, description="seed of the noise [-]")

@@ -11,7 +11,9 @@
 - ``delays``: control delays of 1 to 5 samples;
 - ``impulse``: a torque pulse on a (passive) joint in the middle of the reference;
 - ``book_4_6`` (three-link arms): masses and inertias off by 10 % in mixed directions and
-  uniform torque noise of peak 0.5 N m on the last joint from 2 s to 8 s.
+  uniform torque noise of peak 0.5 N m on the last joint from 2 s to 8 s;
+- ``{monte_carlo: {samples, seed, params, noise, delay}}``: random cases (:func:`monte_carlo`),
+  their success rate reported with its 95 % Wilson interval (:func:`success_rates`).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ProblemError
-from ..problem import VerifySpec
+from ..problem import MonteCarloBody, MonteCarloSpec, VerifySpec
 from ..robot import Robot
 from ..sim import BodyScaling, Impulse, JointScaling, MeasurementNoise, Perturbations, TorqueNoise
 from ..trajectory import Trajectory
@@ -32,6 +34,12 @@ from ..trajectory import Trajectory
 class Case:
     name: str
     perturbations: Perturbations = field(default_factory=Perturbations)
+    seed: int | None = None
+    """the seed of this run's noise (None: the study's ``verify.seed``)"""
+
+
+MONTE_CARLO = "monte carlo"
+"""The name prefix of the Monte-Carlo cases."""
 
 
 def _links(robot: Robot, n: int, name: str) -> list[str]:
@@ -190,10 +198,60 @@ CASE_SETS: dict[str, Callable[[Robot, VerifySpec, Trajectory | None], list[Case]
 """Case-set name -> its cases (a new set is one function and one line here)."""
 
 
+def monte_carlo(robot: Robot, mc: MonteCarloBody) -> list[Case]:
+    """``mc.samples`` random cases, drawn from ``numpy.random.default_rng(mc.seed)``: every body
+    with mass gets a mass and an inertia factor, every spring a stiffness factor and every rotor an
+    armature factor, each uniform in [1 - p, 1 + p] (p = ``mc.params`` %, independently); a delay
+    uniform in 0 ... ``mc.delay``; uniform measurement noise of peaks ``mc.noise`` with the seed
+    ``mc.seed + i`` for run i. The same seed gives the same cases."""
+    rng = np.random.default_rng(mc.seed)
+    model, p = robot.model, robot.passive_parameters()
+    bodies = [b for b in robot.joint_names if model.inertias[model.getJointId(b)].mass > 0]
+    sprung = [j for j, k in zip(robot.joint_names, p["stiffness"], strict=True) if k > 0]
+    rotors = [j for j, a in zip(robot.joint_names, p["armature"], strict=True) if a > 0]
+    half = float(mc.params) / 100
+    noise = None
+    if mc.noise.q > 0 or mc.noise.v > 0:
+        noise = MeasurementNoise("uniform", q=float(mc.noise.q), v=float(mc.noise.v))
+    out = []
+    for i in range(mc.samples):
+        draw = lambda: float(1 + rng.uniform(-half, half))  # noqa: E731
+        scaled = {b: BodyScaling(mass=draw(), inertia=draw()) for b in bodies}
+        joints = {
+            j: JointScaling(stiffness=draw() if j in sprung else 1.0, armature=draw() if j in rotors else 1.0)
+            for j in robot.joint_names
+            if j in sprung or j in rotors
+        }
+        delay = int(rng.integers(0, mc.delay + 1))
+        perturbations = Perturbations(bodies=scaled, joints=joints, measurement_noise=noise, delay=delay)
+        name = f"{MONTE_CARLO} {i + 1}/{mc.samples} (seed {mc.seed}, +-{mc.params:g} %, delay {delay})"
+        out.append(Case(name, perturbations, seed=mc.seed + i))
+    return out
+
+
+def success_rates(runs, level: float = 0.95) -> dict[str, tuple[int, int, float, float]]:
+    """Per controller, of its Monte-Carlo runs: (successes, runs, and the ``level`` Wilson score
+    interval of the success rate), from ``scipy.stats.binomtest``."""
+    from scipy.stats import binomtest
+
+    out = {}
+    for name in dict.fromkeys(r.controller for r in runs):
+        mine = [r for r in runs if r.controller == name and r.case.startswith(MONTE_CARLO)]
+        if not mine:
+            continue
+        k, n = sum(bool(r.converged) for r in mine), len(mine)
+        ci = binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
+        out[name] = (k, n, float(ci.low), float(ci.high))
+    return out
+
+
 def cases_for(robot: Robot, spec: VerifySpec, reference: Trajectory | None) -> list[Case]:
     """The named case sets of a study, expanded."""
     out: list[Case] = []
     for name in spec.cases:
+        if isinstance(name, MonteCarloSpec):
+            out += monte_carlo(robot, name.monte_carlo)
+            continue
         if name not in CASE_SETS:
             raise ProblemError(f"verify.cases: unknown case set {name!r}; expected one of {list(CASE_SETS)}")
         out += CASE_SETS[name](robot, spec, reference)

@@ -264,7 +264,7 @@ def _simulate_case(
         "plant_dt": spec.plant_dt,
         "control_dt": spec.control_dt,
         "perturbations": case.perturbations,
-        "seed": spec.seed,
+        "seed": spec.seed if case.seed is None else case.seed,
     }
     if brakes is not None:
         braked = controller.trajectory.brakes
