@@ -6,10 +6,12 @@ plottable torques and the URDF, from :func:`planner.viewer.foxglove.foxglove_top
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
@@ -135,5 +137,13 @@ def read(path: Path) -> dict:
 
 
 def read_metadata(path: Path) -> dict[str, dict[str, str]]:
-    with path.open("rb") as f:
-        return {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    """The metadata records of an MCAP file.
+
+    Raises:
+        InputError: the file is not a readable MCAP file (truncated, another format).
+    """
+    try:
+        with path.open("rb") as f:
+            return {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    except (McapError, OSError, ValueError, struct.error) as exc:
+        raise InputError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None

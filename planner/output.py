@@ -13,6 +13,9 @@ from pathlib import Path
 from ._atomic import write_atomic
 from ._json import json_dumps
 
+FADED = 0.4
+"""The opacity of the motions drawn over the first one (the plan under its closed loop)."""
+
 TRAJECTORY_FILES = (
     "trajectory.csv",
     "trajectory.mcap",
@@ -56,7 +59,7 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
 
             motions = [Motion("plan", traj)]
             if result.rewinding is not None:
-                motions.append(Motion("rewinding", result.rewinding.trajectory, 0.35))
+                motions.append(Motion("rewinding", result.rewinding.trajectory, FADED))
             info = [f"{problem.name}: {summary['status']}", _plan_line(summary)]
             written["animation"] = write_animation_of(scene, problem, motions, directory, info)
     else:
@@ -114,8 +117,8 @@ def write_animation_of(
 def write_simulation(run, robot, directory: str | Path, problem=None, plan=None) -> dict[str, Path]:
     """Write one closed-loop run (:class:`planner.closed_loop.Run`): closed_loop.csv, .mcap, the
     controller log (controller_log.csv), scores.json, plots, and animation.html (the closed loop,
-    with the ``plan`` trajectory it tracked overlaid when given; ``problem``: its obstacles, and
-    its record in the MCAP file)."""
+    with the ``plan`` trajectory it tracked overlaid when given, and written as plan.csv;
+    ``problem``: its obstacles, and its record in the MCAP file)."""
     import csv
     import io
 
@@ -136,6 +139,9 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
         "csv": traj.to_csv(directory / "closed_loop.csv", result.t),
         **_mcap_with_foxglove(traj, scene, directory / "closed_loop.mcap", result.t, metadata),
     }
+    if plan is not None:
+        period = problem.outputs.sample_period if problem is not None else 1e-3
+        written["plan_csv"] = plan.to_csv(directory / "plan.csv", plan.uniform_times(period))
     rows = result.controller_log
     if rows:
         names: list[str] = []
@@ -156,7 +162,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
 
         motions = [Motion("closed loop", traj)]
         if plan is not None:
-            motions.append(Motion("plan", plan, 0.35))
+            motions.append(Motion("plan", plan, FADED))
         info = [f"{run.controller}, case {run.case}: {result.status}"]
         written["animation"] = write_animation_of(scene, problem, motions, directory, info)
     summary = {
@@ -172,8 +178,15 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
     return written
 
 
-RESULT_TRAJECTORIES = (("trajectory.csv", "plan"), ("closed_loop.csv", "closed loop"))
-"""The trajectory files ``planner show`` draws from a result directory, with their labels."""
+RESULT_TRAJECTORIES = (
+    ("closed_loop.csv", "closed loop"),
+    ("trajectory.csv", "plan"),
+    ("plan.csv", "plan"),
+    ("rewinding.csv", "rewinding"),
+)
+"""The trajectory files ``planner show`` draws from a result directory, with their labels, the
+first found solid and the others faded (solve writes trajectory.csv and rewinding.csv; simulate
+closed_loop.csv and plan.csv, the plan it tracked)."""
 
 
 def problem_from_results(directory: str | Path):
@@ -219,19 +232,22 @@ def show(
     from .viewer import Motion
 
     directory = Path(directory)
-    found = [(directory / f, label) for f, label in RESULT_TRAJECTORIES if (directory / f).is_file()]
+    found: dict[str, Path] = {}
+    for name, label in RESULT_TRAJECTORIES:
+        if (directory / name).is_file():
+            found.setdefault(label, directory / name)
     if not found:
-        names = " or ".join(f for f, _ in RESULT_TRAJECTORIES)
-        raise InputError(f"result directory '{directory}': no {names} to show")
+        names = ", ".join(f for f, _ in RESULT_TRAJECTORIES)
+        raise InputError(f"result directory '{directory}': none of {names} to show")
     motions = []
-    for path, label in sorted(found, key=lambda item: item[1] != "closed loop"):
+    for label, path in found.items():
         traj = Trajectory.from_csv(path)
         if list(traj.joint_names) != list(robot.joint_names):
             raise InputError(
                 f"{path}: joints {list(traj.joint_names)} are not those of robot '{robot.name}' "
                 f"({list(robot.joint_names)})"
             )
-        motions.append(Motion(label, traj, 1.0 if not motions else 0.4))
+        motions.append(Motion(label, traj, 1.0 if not motions else FADED))
     scene = _scene(robot, problem)
     written = {"animation": write_animation_of(scene, problem, motions, directory, [str(directory)])}
     if gif or mp4:

@@ -187,6 +187,19 @@ def test_scene_obstacles_of_a_problem():
         assert faces.max() == len(vertices) - 1
 
 
+def test_a_one_joint_robot_is_drawn(tmp_path):
+    """A robot with one joint (Pinocchio gives its Jacobian as a vector) is planar like the others:
+    its page and its GIF are written; at q = pi/2 its link lies along +x (1e-12 m)."""
+    from planner.viewer import write_video
+
+    robot = robots.load("single_link")
+    scene = robot_scene(robot)
+    np.testing.assert_allclose(scene.segment_ends(np.array([np.pi / 2]))[0, 0, 1], [1.0, 0, 0], atol=1e-12)
+    traj = swing(robot, q0=[np.pi], q1=[0.0])
+    assert write_animation(tmp_path / "a.html", scene, [Motion("plan", traj)]).stat().st_size > 0
+    assert write_video(tmp_path / "a.gif", scene, [Motion("plan", traj)], fps=5).stat().st_size > 0
+
+
 def test_animation_refuses_a_trajectory_of_another_robot():
     """A trajectory whose positions do not fit the robot is an InputError naming both."""
     robot, _ = spong_swing()
@@ -312,6 +325,50 @@ def test_planner_show_draws_a_result_directory(browser, tmp_path, capsys):
     empty.mkdir()
     assert main(["show", str(empty), "--problem", str(problem)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no trajectory.csv or closed_loop.csv" in err
+    assert err.count("\n") == 1 and "none of closed_loop.csv, trajectory.csv" in err
     assert main(["show", str(tmp_path)]) == 2
     assert "give --problem" in capsys.readouterr().err
+
+
+def _meta(page: Path) -> dict:
+    import json
+
+    return json.loads(page.read_text().split("var meta = ", 1)[1].split(";\n", 1)[0])
+
+
+def test_solve_simulate_and_show_from_the_recorded_problem(tmp_path, capsys):
+    """End to end on a small problem file: `planner solve` writes animation.html and records its
+    problem (with its file) in trajectory.mcap, so `planner show DIR --gif` needs no --problem and
+    writes animation.gif; `planner simulate` writes the closed loop with the plan it tracked
+    (plan.csv), and `show` of that directory draws both again; `outputs.animation: false` writes
+    no page. Damaged: a trajectory.mcap that is not MCAP makes `show` exit 2 with one line."""
+    import yaml
+    from PIL import Image
+    from test_cli_closed_loop import TINY
+
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "solve"
+    assert main(["solve", str(path), "--out", str(out), "--quiet"]) == 0
+    assert sorted(_meta(out / "animation.html")["parts"]) == ["plan"]
+    assert main(["show", str(out), "--gif"]) == 0
+    assert Image.open(out / "animation.gif").n_frames > 2
+
+    sim = tmp_path / "sim"
+    assert main(["simulate", str(path), "--out", str(sim)]) == 0
+    assert sorted(_meta(sim / "animation.html")["parts"]) == ["closed loop", "plan"]
+    (sim / "animation.html").unlink()
+    assert main(["show", str(sim)]) == 0
+    assert sorted(_meta(sim / "animation.html")["parts"]) == ["closed loop", "plan"]
+    capsys.readouterr()
+
+    (out / "trajectory.mcap").write_bytes(b"not an mcap file at all")
+    assert main(["show", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a readable MCAP file" in err
+
+    data = dict(TINY, outputs={"animation": False})
+    path.write_text(yaml.safe_dump(data))
+    quiet = tmp_path / "no_page"
+    assert main(["solve", str(path), "--out", str(quiet), "--quiet"]) == 0
+    assert (quiet / "trajectory.csv").is_file() and not (quiet / "animation.html").exists()

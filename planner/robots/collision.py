@@ -180,7 +180,7 @@ def plane_axes(robot: Robot) -> tuple[int, int] | None:
     pin.computeJointJacobians(model, data, q)
     normals = set()
     for j in range(1, model.njoints):
-        J = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)
+        J = np.asarray(pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)).reshape(6, model.nv)
         for c in range(model.joints[j].idx_v, model.joints[j].idx_v + model.joints[j].nv):
             w, v = J[3:, c], J[:3, c]
             if np.linalg.norm(w) > 1e-9:

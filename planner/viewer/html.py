@@ -170,7 +170,15 @@ def scene_commands(scene: RobotScene, motions: Sequence[Motion], fps: int = FPS)
             elif v.kind == "cylinder":
                 geo = geometry.Cylinder(v.size[1], v.size[0])
             elif v.kind == "capsule":
-                geo = geometry.Cylinder(v.size[1] + 2 * v.size[0], v.size[0])
+                geo = geometry.Cylinder(v.size[1], v.size[0])
+                for e, sign in enumerate((-1.0, 1.0)):  # its two round ends
+                    ball = base.append(f"{v.link}/visual{k}/end{e}")
+                    sphere = geometry.Sphere(v.size[0])
+                    send(commands.SetObject(sphere, material(v.color, motion.opacity), ball))
+                    shift = np.eye(4)
+                    shift[2, 3] = sign * v.size[1] / 2
+                    tracks.append((ball, poses[:, k] @ shift, None))
+                    names.append(ball.lower())
             else:
                 suffix = v.mesh.suffix.lower()
                 loader = {".stl": geometry.StlMeshGeometry, ".obj": geometry.ObjMeshGeometry}
@@ -221,12 +229,12 @@ def _quaternion(R: np.ndarray) -> list[float]:
 def _torque_svg(motions: Sequence[Motion], duration: float) -> tuple[str, list[float]]:
     """The actuator torques of every motion against time, as SVG text, and the plot area's
     horizontal extent in figure fractions (for the time cursor)."""
-    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.2, 3.2), dpi=100)
+    fig = Figure(figsize=(5.2, 3.2), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     styles = ["-", "--", ":", "-."]
     for m, motion in enumerate(motions):
         traj = motion.trajectory
@@ -244,7 +252,6 @@ def _torque_svg(motions: Sequence[Motion], duration: float) -> tuple[str, list[f
     box = ax.get_position()
     buffer = io.StringIO()
     fig.savefig(buffer, format="svg")
-    plt.close(fig)
     text = buffer.getvalue()
     text = text[text.index("<svg") :]
     return text, [float(box.x0), float(box.x1)]
@@ -356,7 +363,7 @@ def animation_html(
         notes=notes,
         bundle=_bundle().replace("</script", "<\\/script"),
         commands=json.dumps(encoded),
-        meta=json.dumps(meta),
+        meta=json.dumps(meta).replace("</", "<\\/"),
     )
 
 
