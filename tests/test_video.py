@@ -249,7 +249,7 @@ VISUALS = """<?xml version="1.0"?>
   <link name="l2">
     <inertial><origin xyz="0 0 0.2"/><mass value="1"/>
       <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.03" length="0.4"/></geometry>
+    <visual><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.03" length="0.2"/></geometry>
       <material name="green"><color rgba="0.1 0.7 0.1 1"/></material></visual>
     <visual><origin xyz="0 0 0.45"/><geometry><sphere radius="0.06"/></geometry>
       <material name="blue"><color rgba="0.1 0.1 0.9 1"/></material></visual>
@@ -276,8 +276,9 @@ endsolid p
 
 @pytest.mark.parametrize("planar", [True, False])
 def test_urdf_visuals(tmp_path, planar):
-    """URDF visuals are drawn in their colours (box, cylinder, sphere, mesh as a line: at least
-    10 pixels each within 40 levels), in the 2-D view of a planar robot (joint axes y: the x-z
+    """URDF visuals are drawn in their colours (box, cylinder, sphere, and a mesh as its link's
+    capsule, from its joint to twice its centre of mass here: at least 10 pixels each within 40
+    levels), in the 2-D view of a planar robot (joint axes y: the x-z
     plane) and in the 3-D view when the second joint turns about x."""
     text = (
         VISUALS

@@ -372,3 +372,29 @@ def test_solve_simulate_and_show_from_the_recorded_problem(tmp_path, capsys):
     quiet = tmp_path / "no_page"
     assert main(["solve", str(path), "--out", str(quiet), "--quiet"]) == 0
     assert (quiet / "trajectory.csv").is_file() and not (quiet / "animation.html").exists()
+
+
+def test_a_mesh_robot_is_drawn_in_a_gif_by_its_links_capsules(tmp_path):
+    """A GIF does not read mesh files: the UR5's meshed links are drawn as their capsules, in their
+    colours (more than 100 pixels within 40 levels of the saturated ones in the last frame; grey
+    is left out, the 3-D view's panes are grey). Damaged: without
+    those capsules (the scene's skeleton emptied) fewer than 10 such pixels remain."""
+    from PIL import Image
+
+    from planner.viewer import write_video
+
+    robot = robots.load("example-robot-data:ur5")
+    scene = robot_scene(robot)
+    traj = swing(robot, T=0.5, n=6, q1=[1.0, -1.0, 1.0, 0.5, 0.5, 0.5])
+    colors = np.array(sorted({v.color[:3] for v in scene.visuals if np.ptp(v.color[:3]) > 0.2})) * 255
+
+    def colored(path: Path) -> int:
+        im = Image.open(path)
+        im.seek(im.n_frames - 1)
+        px = np.asarray(im.convert("RGB")).astype(float)
+        return int(sum((np.abs(px - c).max(axis=-1) < 40).sum() for c in colors))
+
+    drawn = write_video(tmp_path / "ur5.gif", scene, [Motion("plan", traj)], fps=4, dpi=50, inches=3)
+    scene.skeleton = []
+    bare = write_video(tmp_path / "bare.gif", scene, [Motion("plan", traj)], fps=4, dpi=50, inches=3)
+    assert colored(drawn) > 100 and colored(bare) < 10

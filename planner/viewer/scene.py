@@ -105,6 +105,8 @@ class RobotScene:
     segments: list[Segment]
     obstacles: list[Obstacle3D] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    skeleton: list = field(default_factory=list)
+    """the capsules of the links drawn by meshes (for views that do not read mesh files: GIF/MP4)"""
 
     @property
     def links(self) -> list[str]:
@@ -144,6 +146,13 @@ class RobotScene:
         if not self.capsules:
             return np.zeros((len(qs), 0, 2, 3))
         return capsule_points_numeric(self.robot, self.capsules, qs)
+
+    def skeleton_ends(self, qs: np.ndarray) -> np.ndarray:
+        """World end points (n, n_skeleton, 2, 3) of the mesh links' capsules [m]."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.nq)
+        if not self.skeleton:
+            return np.zeros((len(qs), 0, 2, 3))
+        return capsule_points_numeric(self.robot, self.skeleton, qs)
 
     def reach(self) -> float:
         """A length scale of the robot [m]: the largest distance of a drawn point from the base at
@@ -318,23 +327,23 @@ def robot_scene(
     links = {}
     if problem is not None:
         links = {n: LinkGeometry(g.radius, g.segment, g.collide) for n, g in problem.scene.links.items()}
-    from ..robots.collision import moving_links
-
-    for name in set(visuals) & set(moving_links(robot)):
-        links[name] = LinkGeometry(collide=False)
     has_obstacles = problem is not None and bool(problem.scene.obstacles)
     r = radius if radius is not None else (float(problem.scene.link_radius) if has_obstacles else None)
-    notes += _drop_bare_links(robot, links)
-    probe, _ = link_capsules(robot, 1.0, links)
+    bare = _drop_bare_links(robot, links)
     if r is None:
+        probe, _ = link_capsules(robot, 1.0, links)
         pts = capsule_points_numeric(robot, probe, pin.neutral(robot.model))
         reach = max(0.1, float(np.max(np.linalg.norm(pts.reshape(-1, 3), axis=1), initial=0.0)))
         r = 0.03 * reach
-    capsules, capsule_notes = link_capsules(robot, r, links)
+    every, capsule_notes = link_capsules(robot, r, links)  # every moving link's, visuals or not
+    capsules = [c for c in every if c.link not in visuals]
+    meshed = {v.link for vs in visuals.values() for v in vs if v.kind == "mesh"}
     order = {name: k for k, name in enumerate([c.link for c in capsules])}
     segments = [Segment(c.link, c.radius, (*PALETTE[order[c.link] % len(PALETTE)], 1.0)) for c in capsules]
-    scene = RobotScene(robot, [v for vs in visuals.values() for v in vs], capsules, segments, [], notes)
-    scene.notes += capsule_notes
+    drawn = [v for vs in visuals.values() for v in vs]
+    scene = RobotScene(robot, drawn, capsules, segments, [], notes)
+    scene.skeleton = [c for c in every if c.link in meshed]
+    scene.notes += [n for n in bare + capsule_notes if not any(n.startswith(f"link '{v}'") for v in visuals)]
     scene.obstacles = _obstacles(problem, robot, thickness=4 * r)
     return scene
 

@@ -9,8 +9,9 @@ What is drawn:
 * the links without URDF visuals as capsules (2-D: the exact outline of each capsule between its
   two end points, in the scene's segment colours; 3-D: thick lines with round ends);
 * the URDF visuals: a box or a cylinder as its silhouette (2-D: the convex hull of its projected
-  corners or rims; 3-D: its wire frame), a sphere as a disc, a capsule as a capsule, and a mesh
-  (whose vertices are not read) as a thick line from its link's frame origin to the mesh's origin;
+  corners or rims; 3-D: its wire frame), a sphere as a disc, a capsule as a capsule; a link drawn
+  by a mesh (whose vertices are not read) as its capsules, in the mesh's colour
+  (:attr:`RobotScene.skeleton`: its joint to its child joints);
 * the joints as white dots, the fixed base as a dark square, the obstacles as grey patches (2-D: a
   prism's polygon, a sphere's and a cuboid's outline seen along the plane's normal; 3-D: their
   surfaces);
@@ -138,8 +139,7 @@ def _hull(points: np.ndarray) -> np.ndarray:
 
 
 def _local_wire(v: Visual) -> list[np.ndarray]:
-    """A visual's wire frame: polylines (k, 3) in its own frame (a mesh: the line from its origin
-    to its link's frame origin)."""
+    """A visual's wire frame (not a mesh's): polylines (k, 3) in its own frame."""
     if v.kind == "box":
         hx, hy, hz = (0.5 * s for s in v.size)
         c = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
@@ -160,8 +160,7 @@ def _local_wire(v: Visual) -> list[np.ndarray]:
             r * np.column_stack([ring[:, 0], zeros, ring[:, 1]]),
             r * np.column_stack([zeros, ring[:, 0], ring[:, 1]]),
         ]
-    R, p = v.origin[:3, :3], v.origin[:3, 3]
-    return [np.array([np.zeros(3), -R.T @ p])]
+    raise InputError(f"video: no wire frame for a {v.kind} visual (link '{v.link}')")
 
 
 def _transform(M: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -200,6 +199,18 @@ def _track(
     n = len(times)
     parts: list[_Part] = []
     ends = scene.segment_ends(qs)
+    mesh_color = {v.link: v.color for v in scene.visuals if v.kind == "mesh"}
+    skeleton = [
+        (tuple(mesh_color[c.link][:3]), float(mesh_color[c.link][3]), c.radius, k)
+        for k, c in enumerate(scene.skeleton)
+    ]
+    bones = scene.skeleton_ends(qs)
+    for rgb, alpha, radius, k in skeleton:  # a mesh link: its capsules (meshes are not read)
+        if plane is not None:
+            coords = [_capsule_outline(bones[f, k, 0][axes], bones[f, k, 1][axes], radius) for f in range(n)]
+            parts.append(_Part("poly", rgb, alpha, radius, coords))
+        else:
+            parts.append(_Part("line", rgb, alpha, radius, [bones[f, k] for f in range(n)]))
     for s, seg in enumerate(scene.segments):
         rgb, alpha = tuple(seg.color[:3]), float(seg.color[3])
         if plane is not None:
@@ -212,15 +223,13 @@ def _track(
     if scene.visuals:
         poses = scene.visual_poses(qs)
         for i, v in enumerate(scene.visuals):
+            if v.kind == "mesh":
+                continue  # drawn as its link's capsules above
             rgb, alpha = tuple(v.color[:3]), float(v.color[3])
             wire = _local_wire(v)
             world = [[_transform(poses[k, i], w) for w in wire] for k in range(n)]
             if plane is None:
-                kind = "line" if v.kind == "mesh" else "wire"
-                coords = [w[0] if v.kind == "mesh" else w for w in world]
-                parts.append(_Part(kind, rgb, alpha, width, coords))
-            elif v.kind == "mesh":
-                parts.append(_Part("line", rgb, alpha, width, [w[0][:, axes] for w in world]))
+                parts.append(_Part("wire", rgb, alpha, width, world))
             elif v.kind == "sphere":
                 coords = [_circle(poses[k, i, :3, 3][axes], v.size[0]) for k in range(n)]
                 parts.append(_Part("poly", rgb, alpha, 0.0, coords))
