@@ -35,10 +35,13 @@ $(STAMP): $(PY) pyproject.toml $(BRIDGE)
 	$(PY) -m pip install --no-build-isolation -e ".[test]"
 	touch $(STAMP)
 
-# The flagship job: the time-optimal swing-up of Spong's Acrobot, written to results/.
+# The flagship job: the time-optimal swing-up of Spong's Acrobot, written to results/ (with
+# animation.html), and its GIF, the one on the README's first screen (docs/spong_swing_up.gif).
 demo: $(STAMP)
 	$(VENV)/bin/planner robots --check
 	$(VENV)/bin/planner solve problems/spong_acrobot_min_time.yaml --out results/spong_acrobot_min_time
+	$(VENV)/bin/planner show results/spong_acrobot_min_time --gif
+	mkdir -p docs && cp results/spong_acrobot_min_time/animation.gif docs/spong_swing_up.gif
 
 # Tests run on every core (pytest-xdist, --dist loadgroup: a group's tests stay on one worker, so
 # its fixtures are computed once; groups are modules, the zoo's robots and test_swing_up's
@@ -73,6 +76,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/brakes.py
 	$(PY) benchmarks/seed001.py
 	$(PY) benchmarks/flexible.py
+	$(PY) benchmarks/viewer.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

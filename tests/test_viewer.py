@@ -398,3 +398,27 @@ def test_a_mesh_robot_is_drawn_in_a_gif_by_its_links_capsules(tmp_path):
     scene.skeleton = []
     bare = write_video(tmp_path / "bare.gif", scene, [Motion("plan", traj)], fps=4, dpi=50, inches=3)
     assert colored(drawn) > 100 and colored(bare) < 10
+
+
+def test_a_3_s_swing_up_page_is_under_3_mb(tmp_path):
+    """The benchmark's target as a size (benchmarks/viewer.py measures the time): a 3 s motion of
+    Spong's Acrobot at 60 frames per second makes a page under 3 MB, plan and closed loop
+    overlaid, and its clip lasts the 3 s at 60 frames per second."""
+    robot = robots.load("spong_acrobot")
+    traj = swing(robot, T=3.0, n=61, q0=[np.pi, 0.0], q1=[0.0, 0.0])
+    path = write_animation(
+        tmp_path / "a.html", robot_scene(robot), [Motion("closed loop", traj), Motion("plan", traj, 0.4)]
+    )
+    assert path.stat().st_size < 3e6
+    assert _meta(path)["duration"] == pytest.approx(3.0, abs=1e-12) and _meta(path)["fps"] == 60
+
+
+def test_the_readme_gif_is_the_demo_swing_up():
+    """The README's first screen shows docs/spong_swing_up.gif, made by `make demo` from its plan:
+    the file the README names exists, and it has the frames of the demo's T = 2.74189 s (the time
+    tests/test_swing_up.py asserts) at the GIF's 30 frames per second: round(T x 30) + 1 = 83."""
+    from PIL import Image
+
+    readme = (ROOT / "README.md").read_text().splitlines()
+    assert any("](docs/spong_swing_up.gif)" in line for line in readme[:12])
+    assert Image.open(ROOT / "docs" / "spong_swing_up.gif").n_frames == round(2.74189 * 30) + 1
