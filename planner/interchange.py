@@ -54,6 +54,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._atomic import write_atomic
@@ -79,11 +80,51 @@ def _inputs(trajectory: Trajectory, times: np.ndarray | None):
 
 
 # ---------------------------------------------------------------------------- RealAIGym CSV
-def to_realaigym(trajectory: Trajectory, path: str | Path, times: np.ndarray | None = None) -> Path:
+def realaigym_offset(robot) -> float:
+    """The offset of RealAIGym's first angle for ``robot``: pos1 = q1 - offset. Theirs is a double
+    pendulum of two revolute joints with parallel axes (turning the same way), swinging in the
+    vertical plane, with q = 0 hanging down. A robot whose q = 0 points the chain up (ours: its
+    centre of mass above the base, against gravity) has offset pi; one whose q = 0 hangs (their
+    own URDF's, say) has offset 0.
+
+    Raises:
+        InputError: a robot their convention does not describe, naming it and what does not fit.
+    """
+    from .robots.collision import plane_axes
+
+    label = f"RealAIGym CSV: robot '{robot.name}'"
+    if robot.nq != 2 or robot.nv != 2 or not np.all(robot.revolute):
+        raise InputError(f"{label} is not two revolute joints ({robot.joint_names})")
+    plane = plane_axes(robot)
+    g = np.asarray(robot.gravity, dtype=float)
+    model, data = robot.model, robot.model.createData()
+    J = np.asarray(pin.computeJointJacobians(model, data, np.zeros(2))).reshape(6, 2)
+    axes = [J[3:, 0], J[3:, 1]]  # the joints' axes in the world frame
+    if plane is None or np.linalg.norm(g) == 0 or abs(g[3 - sum(plane)]) > 1e-9 * np.linalg.norm(g):
+        raise InputError(
+            f"{label} does not swing in a vertical plane (parallel joint axes, gravity in their plane)"
+        )
+    if float(axes[0] @ axes[1]) < 0:
+        raise InputError(f"{label}: its two joint axes point opposite ways (their q2 turns as q1 does)")
+    up = -g / np.linalg.norm(g)
+    height = [float(up @ pin.centerOfMass(model, data, np.array(q))) for q in ((0, 0.0), (math.pi, 0))]
+    if height[0] > 0 > height[1]:
+        return math.pi
+    if height[0] < 0 < height[1]:
+        return 0.0
+    raise InputError(
+        f"{label}: neither q = 0 nor q = (pi, 0) hangs it straight down (centre of mass "
+        f"{height[0]:+.3g} m and {height[1]:+.3g} m above the base)"
+    )
+
+
+def to_realaigym(
+    trajectory: Trajectory, path: str | Path, times: np.ndarray | None = None, offset: float = math.pi
+) -> Path:
     """Write ``time,pos1,pos2,vel1,vel2,tau1,tau2,acc1,acc2`` in RealAIGym's angles (module
-    docstring: pos1 = q1 - pi, the rest unchanged; tau = B u), full double precision,
-    atomically. ``times``: default the trajectory's knots (for a trajectory read from a CSV, its
-    samples).
+    docstring: pos1 = q1 - offset, pi for our robots (:func:`realaigym_offset`), the rest
+    unchanged; tau = B u), full double precision, atomically. ``times``: default the
+    trajectory's knots (for a trajectory read from a CSV, its samples).
 
     Raises:
         InputError: not two joints (their CSV has pos1, pos2 only), or braked joints (their CSV
@@ -100,7 +141,7 @@ def to_realaigym(trajectory: Trajectory, path: str | Path, times: np.ndarray | N
         )
     s, tau = _inputs(trajectory, times)
     pos = s.q.copy()
-    pos[:, 0] -= math.pi
+    pos[:, 0] -= offset
     rows = np.column_stack([s.t, pos, s.v, tau, s.a])
     buffer = io.StringIO()
     buffer.write(",".join(REALAIGYM_COLUMNS + REALAIGYM_ACC) + "\n")
@@ -151,10 +192,12 @@ def _read_columns(path: Path) -> tuple[list[str], dict[str, np.ndarray]]:
     return header, {name: data[:, c] for c, name in enumerate(wanted)}
 
 
-def from_realaigym(path: str | Path, joint_names: Sequence[str], actuated: Sequence[str]) -> Trajectory:
-    """Read a RealAIGym trajectory CSV into a :class:`Trajectory` in OUR angles (q1 = pos1 + pi,
-    q2 = pos2, v = vel; module docstring) for a two-joint robot with these joint names (model
-    order) and actuated joints.
+def from_realaigym(
+    path: str | Path, joint_names: Sequence[str], actuated: Sequence[str], offset: float = math.pi
+) -> Trajectory:
+    """Read a RealAIGym trajectory CSV into a :class:`Trajectory` in OUR angles (q1 = pos1 +
+    offset, pi for our robots (:func:`realaigym_offset`), q2 = pos2, v = vel; module docstring)
+    for a two-joint robot with these joint names (model order) and actuated joints.
 
     Accelerations: the file's ``acc1, acc2`` where it has both, else the derivative of the
     not-a-knot cubic spline of the sampled velocities (as ``planner check`` derives its own).
@@ -185,7 +228,7 @@ def from_realaigym(path: str | Path, joint_names: Sequence[str], actuated: Seque
             f"RealAIGym file '{path}': row {int(bad[0]) + 3}, column 'time': times must increase, "
             f"got {t[bad[0] + 1]!r} after {t[bad[0]]!r}"
         )
-    q = np.column_stack([col["pos1"] + math.pi, col["pos2"]])
+    q = np.column_stack([col["pos1"] + offset, col["pos2"]])
     v = np.column_stack([col["vel1"], col["vel2"]])
     tau = np.column_stack([col["tau1"], col["tau2"]])
     if all(c in col for c in REALAIGYM_ACC):

@@ -163,7 +163,7 @@ def test_an_exported_plan_read_back_passes_planner_check(spong, capsys):
     plan's CSV (exit 0), and `planner check FILE --format realaigym` on the shipped Spong problem
     passes every item (exit 0; the check's own tolerances, Tolerances), at the file's 2743 samples."""
     problem, out, _ = spong
-    assert main(["export", str(out), "--format", "realaigym"]) == 0
+    assert main(["export", str(out), "--format", "realaigym", "--problem", str(SPONG)]) == 0
     file = out / "trajectory_realaigym.csv"
     assert str(file) in capsys.readouterr().out
     assert main(["check", str(file), "--problem", str(SPONG), "--format", "realaigym"]) == 0
@@ -291,3 +291,35 @@ def test_their_layouts_are_read_by_column_name(tmp_path):
     np.testing.assert_allclose(derived.a, np.column_stack([acc1, acc2]), rtol=0, atol=1e-9)
     with pytest.raises(InputError, match=r"column 'tau2' drives joint 'elbow', which is passive"):
         from_realaigym(file, ["shoulder", "elbow"], ["shoulder"])
+
+
+def test_the_offset_follows_the_robot_and_refuses_what_is_not_a_double_pendulum(spong, tmp_path, capsys):
+    """pos1 = q1 - offset: pi for a robot upright at q = 0 (Spong's, example-robot-data's double
+    pendulum), 0 for one hanging at q = 0 (RealAIGym's own URDF, in the zoo: their angles are its
+    angles, and a round trip through the file is exact, 1e-12 rad); refused with an InputError
+    naming the robot: a horizontal arm (no gravity in its plane), the Furuta pendulum (axes not
+    parallel), one joint. `planner export --problem` of the horizontal book 4.2 arm exits 2."""
+    from planner import robots
+    from planner.interchange import realaigym_offset
+
+    assert realaigym_offset(robots.load("spong_acrobot")) == math.pi
+    assert realaigym_offset(robots.load("example-robot-data:double_pendulum")) == math.pi
+    theirs = robots.load(str(ROOT / "tests" / "zoo" / "realaigym_acrobot.urdf"))
+    assert realaigym_offset(theirs) == 0.0
+    for name, why in (
+        ("planar_acrobot", "vertical plane"),
+        (str(ROOT / "tests" / "urdf" / "furuta.urdf"), "vertical plane"),
+        ("single_link", "two revolute joints"),
+    ):
+        with pytest.raises(InputError, match=why):
+            realaigym_offset(robots.load(name))
+
+    _, out, ours = spong
+    path = to_realaigym(ours, tmp_path / "theirs.csv", offset=0.0)
+    back = from_realaigym(path, ours.joint_names, ours.actuated, offset=0.0)
+    np.testing.assert_allclose(back.q(back.knots), ours.q(ours.knots), rtol=0, atol=1e-12)
+
+    planar = ROOT / "problems" / "book_4_2_planar_acrobot.yaml"
+    assert main(["export", str(out), "--format", "realaigym", "--problem", str(planar)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "planar_acrobot" in err and "vertical plane" in err
