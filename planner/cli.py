@@ -6,6 +6,7 @@ Exit codes: 0 success, 1 a solve or check that did not succeed, 2 bad input (one
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -130,13 +131,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     problem = _load_problem(args.problem)
     if args.format == "realaigym":
-        from .interchange import from_realaigym
+        from .interchange import from_realaigym, realaigym_offset
         from .tasks import load_robot
 
         if args.columns:
             raise InputError("--columns: not with --format realaigym, whose columns are fixed")
         robot = load_robot(problem)
-        trajectory = from_realaigym(args.trajectory, robot.joint_names, robot.actuated)
+        offset = realaigym_offset(robot)
+        trajectory = from_realaigym(args.trajectory, robot.joint_names, robot.actuated, offset)
         report = check(
             trajectory, problem, robot=robot, hold=args.hold, times=trajectory.knots, source=args.trajectory
         )
@@ -164,8 +166,20 @@ def _cmd_export(args: argparse.Namespace) -> int:
     trajectory = Trajectory.from_csv(csv_path)
     out = Path(args.out) if args.out else csv_path.parent / EXPORTS[args.format]
     if args.format == "realaigym":
-        to_realaigym(trajectory, out)
-        what = "RealAIGym CSV, their angles: pos1 = q1 - pi, pos2 = q2"
+        from .interchange import realaigym_offset
+        from .output import problem_from_results
+        from .tasks.robot_from_problem import load_robot
+
+        problem = _load_problem(args.problem) if args.problem else problem_from_results(csv_path.parent)
+        offset = math.pi if problem is None else realaigym_offset(load_robot(problem))
+        to_realaigym(trajectory, out, offset=offset)
+        if problem is None:
+            print(
+                f"planner export: note: no problem recorded beside {csv_path} (give --problem); the robot is "
+                "taken to be a double pendulum upright at q = 0 (pos1 = q1 - pi), unchecked",
+                file=sys.stderr,
+            )
+        what = f"RealAIGym CSV, their angles: pos1 = q1 - {'pi' if offset else '0'}, pos2 = q2"
     else:
         to_ros_mcap(trajectory, out)
         what = "ROS 2 MCAP: trajectory_msgs/msg/JointTrajectory on /joint_trajectory, /joint_states"
@@ -324,6 +338,64 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _point_list(text: str) -> list[int]:
+    """``0,3,5-7`` -> [0, 3, 5, 6, 7] (exit 2 if malformed)."""
+    out: list[int] = []
+    for part in text.split(","):
+        low, dash, high = part.strip().partition("-")
+        if not (low.isdigit() and (not dash or high.isdigit())):
+            raise InputError(f"--points: expected indices such as 0,3,5-7, got {text!r}")
+        out += list(range(int(low), int(high) + 1)) if dash else [int(low)]
+    return out
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from rich.console import Console
+
+    from .executors import open_executor
+    from .plot import plot_sweep
+    from .sweep import DATA_FILE, Progress, Sweep, run_sweep, summary_table
+
+    if args.time_budget is not None and not args.time_budget > 0:
+        raise InputError(f"--time-budget: expected a positive number of seconds, got {args.time_budget}")
+    points = _point_list(args.points) if args.points else None
+    sweep = Sweep.from_yaml(args.sweep, points=points)
+    out = Path(args.out) if args.out else Path("results") / f"sweep_{sweep.name}"
+    if (out / DATA_FILE).exists() and not args.resume:  # before a cluster is started
+        raise InputError(f"{out / DATA_FILE} exists: pass --resume to continue that sweep, or another --out")
+    console = _stderr_console(args.quiet)
+    def say(message: str) -> None:
+        console.print(message, soft_wrap=True)
+
+    progress = Progress(console, live=not args.quiet and sys.stderr.isatty(), log=say)
+    say(f"sweep {sweep.name}: {len(sweep.points)} points of {sweep.problem_path} -> {out}")
+    with open_executor(args.executor, scheduler=args.scheduler, workers=args.workers, log=say) as executor:
+        try:
+            report = run_sweep(
+                sweep,
+                out,
+                executor,
+                resume=args.resume,
+                time_budget=args.time_budget,
+                log=say,
+                progress=progress,
+            )
+        finally:
+            progress.stop()
+    Console(width=None if sys.stdout.isatty() else 160).print(summary_table(report))
+    plots = plot_sweep(report.rows, sweep.fields, out, title=f"sweep {sweep.name}")
+    counts = report.counts()
+    minutes = report.wall_time_s / 60
+    rate = f", {len(report.ran) / minutes:.2g} points/min" if report.ran and minutes > 0 else ""
+    print(
+        f"{len(report.rows)}/{len(sweep.points)} points: {counts['solved']} solved, "
+        f"{counts['failed']} failed, {counts['error']} raised, {counts['lost']} lost; "
+        f"planned {len(report.ran)} in {report.wall_time_s:.1f} s{rate} -> {report.data}, {len(plots)} plots"
+    )
+    complete = len(report.rows) == len(sweep.points)
+    return 0 if complete and counts["error"] == 0 and counts["lost"] == 0 else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="planner", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -398,6 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="realaigym: their CSV and angles; ros: a ROS 2 JointTrajectory in an MCAP file",
     )
     p.add_argument("--out", help=f"output file (default: next to the CSV, {' or '.join(EXPORTS.values())})")
+    p.add_argument("--problem", help="the problem file (default: the one recorded in the directory's MCAP)")
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("show", help="3-D animation (animation.html, GIF, MP4) of a result directory")
@@ -407,6 +480,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mp4", action="store_true", help="also write animation.mp4")
     p.add_argument("--view", choices=["moving", "strobe"], default="moving", help="the GIF/MP4's view")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("sweep", help="plan a base problem at every point of a design (grid or random)")
+    p.add_argument("sweep", help="sweep YAML file (base problem, design, fixed fields)")
+    p.add_argument(
+        "--executor",
+        choices=["dask", "processes", "serial"],
+        default="dask",
+        help="where the points run (default dask: a LocalCluster, or --scheduler's cluster)",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDR", help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER)"
+    )
+    p.add_argument("--workers", type=int, help="local workers (default: the machine's cores, at most 8)")
+    p.add_argument("--resume", action="store_true", help="continue DIR/points.parquet: skip finished points")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: results/sweep_<name>)")
+    p.add_argument("--time-budget", type=float, metavar="S", help="wall time of each point's plan [s]")
+    p.add_argument("--points", help="only these points of the design, e.g. 0,3,5-7")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("schema", help="print the JSON Schema of problem files")
     p.set_defaults(func=_cmd_schema)

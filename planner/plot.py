@@ -102,3 +102,42 @@ def plot_strobe(trajectory, robot, path: str | Path, frames: int = 24) -> Path:
     ax.set_title(f"{robot.name}: {trajectory.duration:.3f} s (dark: start, light: end)")
     ax.grid(alpha=0.3)
     return _save(fig, Path(path))
+
+
+def plot_sweep(
+    rows: Sequence[dict], fields: Sequence[str], directory: str | Path, title: str = ""
+) -> list[Path]:
+    """T* of a sweep's points against each swept field, one PNG per field
+    (``final_time_vs_<field>.png``): solved points as dots coloured by the first other field,
+    points that did not solve as crosses at their last T (where they have one)."""
+    paths = []
+    for name in fields:
+        others = [f for f in fields if f != name]
+        fig, ax = plt.subplots(figsize=(6, 4))
+        solved = [r for r in rows if r.get("status") == "solved" and r.get("final_time") is not None]
+        failed = [r for r in rows if r.get("status") != "solved" and r.get("final_time") is not None]
+        x = np.array([r[name] for r in solved], dtype=float)
+        y = np.array([r["final_time"] for r in solved], dtype=float)
+        if others and solved:
+            c = np.array([r[others[0]] for r in solved], dtype=float)
+            dots = ax.scatter(x, y, c=c, cmap="viridis", s=22, zorder=3)
+            fig.colorbar(dots, ax=ax, label=others[0])
+        else:
+            ax.scatter(x, y, s=22, zorder=3, label="solved")
+        if failed:
+            ax.scatter(
+                [r[name] for r in failed],
+                [r["final_time"] for r in failed],
+                marker="x",
+                color="tab:red",
+                s=22,
+                zorder=2,
+                label="not solved (last T)",
+            )
+            ax.legend(fontsize=8)
+        ax.set_xlabel(name)
+        ax.set_ylabel("T* [s]")
+        ax.set_title(title or f"T* against {name}")
+        ax.grid(alpha=0.3)
+        paths.append(_save(fig, Path(directory) / f"final_time_vs_{name}.png"))
+    return paths

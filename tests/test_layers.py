@@ -43,6 +43,8 @@ UPSTREAM: dict[str, set[str]] = {
     "closed_loop": BASE
     | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking"},
     "robustness": BASE | {"problem", "tasks", "planning", "closed_loop"},
+    "executors": BASE | {"planning"},
+    "sweep": BASE | {"problem", "robots", "tasks", "planning"},
     "plot": BASE,
     "viewer": BASE | {"problem", "robot", "robots", "trajectory"},
     "output": BASE | {"plot", "trajectory", "problem", "viewer", "_mcap"},

@@ -19,7 +19,9 @@ from planner.cli import main
 from planner.errors import ProblemError
 from planner.problem import Problem, evaluate_expression, schema
 
-PROBLEMS = sorted((Path(__file__).parents[1] / "problems").glob("*.yaml"))
+PROBLEMS = sorted(  # sweep_*.yaml are sweep files (planner sweep; tests/test_sweep.py)
+    p for p in (Path(__file__).parents[1] / "problems").glob("*.yaml") if not p.stem.startswith("sweep_")
+)
 MINIMAL = {
     "name": "tiny",
     "robot": {"name": "spong_acrobot"},

@@ -157,7 +157,11 @@ SOLVED_ELSEWHERE = {
     "nmpc_spong_tracking",
     "seed003_brakes_two_obstacles",
 }
-SHIPPED = sorted(p.stem for p in (ROOT / "problems").glob("*.yaml") if p.stem not in SOLVED_ELSEWHERE)
+SHIPPED = sorted(  # sweep_*.yaml are sweep files (planner sweep; tests/test_sweep.py)
+    p.stem
+    for p in (ROOT / "problems").glob("*.yaml")
+    if p.stem not in SOLVED_ELSEWHERE and not p.stem.startswith("sweep_")
+)
 
 
 # README, Results: the figures of each shipped problem's summary.json, (value, tolerance) at the

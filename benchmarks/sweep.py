@@ -1,0 +1,105 @@
+"""Sweeps (issue 16): points per minute serially and on a LocalCluster, and the scheduling
+overhead per task.
+
+Run: ``.venv/bin/python benchmarks/sweep.py [--points 8] [--workers N]``. The sweep is 8 points of
+Spong's Acrobot (30 Radau intervals from the straight line, no mesh refinement: a few seconds a
+point) over the torque limit and the second link's length. Prints a Markdown table: per executor,
+the wall time of the whole sweep (the cluster's start-up and its workers' imports included, as
+``planner sweep`` pays them) and of the points alone, points per minute, and the speed-up over
+serial; then the overhead per task: the median round trip of a trivial task on the started
+cluster against the median point's plan time.
+Targets (issue 16, this 2-core machine): about 2x over serial; overhead under 5 % of a median task.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+from _common import print_table
+
+from planner.executors import default_workers, open_executor
+from planner.sweep import Sweep, run_sweep
+
+PROBLEM = """\
+name: bench_acrobot
+robot:
+  name: spong_acrobot
+  all_joints: {damping: 0.1}
+  joints:
+    joint2: {effort_limit: 8.0}
+task:
+  kind: swing_up
+  initial: {q: [pi, 0], v: 0}
+  final: {q: [0, 0], v: 0}
+objective: {time: 1.0, effort: 1.0e-3}
+horizon: {T: free, min: 1.0, max: 8.0, guess: 3.0}
+transcription: {method: radau, degree: 3, intervals: 30}
+initial_guess: {type: linear}
+"""
+
+
+def noop(x):
+    return x
+
+
+def sweep_file(directory: Path, points: int) -> Path:
+    (directory / "bench.yaml").write_text(PROBLEM)
+    limits = [8.0 + k for k in range((points + 1) // 2)]
+    design = {"grid": {"robot.joints.joint2.effort_limit": limits, "robot.scale.link2.length": [0.9, 1.0]}}
+    path = directory / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"name": "bench", "problem": "bench.yaml", **design}))
+    return path
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=8)
+    parser.add_argument("--workers", type=int, default=default_workers())
+    args = parser.parse_args()
+    rows, results = [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = sweep_file(Path(tmp), args.points)
+        sweep = Sweep.from_yaml(path, points=list(range(args.points)))
+        for kind in ("serial", "dask"):
+            started = time.perf_counter()
+            with open_executor(kind, workers=args.workers) as executor:
+                report = run_sweep(sweep, Path(tmp) / kind, executor)
+                where = executor.describe()
+                total = time.perf_counter() - started
+                if kind == "dask":
+                    trips = []
+                    for k in range(50):
+                        t0 = time.perf_counter()
+                        executor.submit(noop, k).result()
+                        trips.append(time.perf_counter() - t0)
+                    results["round_trip"] = statistics.median(trips)
+            solved = sum(r["status"] == "solved" for r in report.rows)
+            results[kind] = (total, report.wall_time_s, report.rows)
+            rows.append(
+                [
+                    f"{kind} ({where})",
+                    f"{total:.1f}",
+                    f"{report.wall_time_s:.1f}",
+                    f"{len(report.rows) / (total / 60):.1f}",
+                    f"{results['serial'][0] / total:.2f}x",
+                    f"{solved}/{len(report.rows)}",
+                ]
+            )
+    print_table(["executor", "wall [s]", "points only [s]", "points/min", "speed-up", "solved"], rows)
+    median_task = statistics.median(r["time_s"] for r in results["serial"][2])
+    trip = results["round_trip"]
+    print(
+        f"\nscheduling overhead: median round trip of a trivial task {trip * 1e3:.1f} ms; "
+        f"median point (serial) {median_task:.2f} s: {100 * trip / median_task:.2f} % of a task"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

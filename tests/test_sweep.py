@@ -1,0 +1,398 @@
+"""planner sweep (issue 16): sweep files, their points' problems, the URDF's scaled links, the
+executors, the Parquet data set (atomic, resumed), and the faults on a real LocalCluster of two
+worker processes: a worker killed mid-task, a point that raises, an interrupted run."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from planner.cli import main
+from planner.errors import InputError, ProblemError
+from planner.executors import open_executor
+from planner.robot import Robot
+from planner.robots import urdf_path
+from planner.sweep import Sweep, read_rows, run_sweep, scaled_urdf, write_rows
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Spong's Acrobot on 30 intervals from the straight line, no mesh refinement: 1-4 s a point.
+CHEAP = """\
+name: cheap_acrobot
+robot:
+  name: spong_acrobot
+  all_joints: {damping: 0.1}
+  joints:
+    joint2: {effort_limit: 8.0}
+task:
+  kind: swing_up
+  initial: {q: [pi, 0], v: 0}
+  final: {q: [0, 0], v: 0}
+objective: {time: 1.0, effort: 1.0e-3}
+horizon: {T: free, min: 1.0, max: 8.0, guess: 3.0}
+transcription: {method: radau, degree: 3, intervals: 30}
+initial_guess: {type: linear}
+"""
+
+
+def sweep_file(tmp_path: Path, design: dict, **extra) -> Path:
+    (tmp_path / "cheap.yaml").write_text(CHEAP)
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"name": "test", "problem": "cheap.yaml", **design, **extra}))
+    return path
+
+
+def grid(**fields) -> dict:
+    return {"grid": {k.replace("__", "."): v for k, v in fields.items()}}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two single-threaded worker processes, as ``planner sweep`` opens it."""
+    with open_executor("dask", workers=2) as executor:
+        yield executor
+
+
+# ---------------------------------------------------------------------------- the sweep file
+def test_a_grid_is_the_cartesian_product_and_a_random_design_is_seeded(tmp_path):
+    """A grid of 3 x 2 values gives 6 points, the last field varying fastest, values exact; a
+    random design of 20 samples lies in its box, is the same for the same seed and differs
+    (by more than 1e-3) for another seed. Damaged: a design with both grid and random, or with
+    neither, or low >= high, is rejected."""
+    path = sweep_file(tmp_path, grid(horizon__max=[6, 7, 8], robot__joints__joint2__effort_limit=[8, 9]))
+    sweep = Sweep.from_yaml(path)
+    assert [p.index for p in sweep.points] == list(range(6))
+    assert [tuple(p.values.values()) for p in sweep.points] == [
+        (6, 8), (6, 9), (7, 8), (7, 9), (8, 8), (8, 9)
+    ]  # fmt: skip
+    box = {"horizon.max": [6.0, 9.0], "robot.joints.joint2.effort_limit": [7.0, 10.0]}
+
+    def draws(seed):
+        path = sweep_file(tmp_path, {"random": {"samples": 20, "seed": seed, "fields": box}})
+        return np.array([list(p.values.values()) for p in Sweep.from_yaml(path).points])
+
+    a, b = draws(3), draws(4)
+    assert a.shape == (20, 2)
+    assert np.all(a >= [6, 7]) and np.all(a <= [9, 10])
+    assert np.array_equal(a, draws(3))
+    assert np.max(np.abs(a - b)) > 1e-3
+    for damaged in (
+        {**grid(horizon__max=[6]), "random": {"samples": 2, "fields": box}},
+        {},
+        {"random": {"samples": 2, "fields": {"horizon.max": [9, 6]}}},
+    ):
+        with pytest.raises(ProblemError, match="sweep.yaml"):
+            Sweep.from_yaml(sweep_file(tmp_path, damaged))
+
+
+@pytest.mark.parametrize(
+    "design, words",
+    [
+        (grid(horizon__maxx=[6, 7]), ["point 0", "horizon.maxx", "unknown key"]),
+        (grid(robot__joints__joint2__effort_limit=[8, -1]), ["point 1", "effort_limit", "must be > 0"]),
+        (grid(robot__joints__joint9__effort_limit=[8]), ["point 0", "joint9", "unknown joint"]),
+        (grid(task__final__q__5=[0.1]), ["point 0", "task.final.q.5", "no entry 5"]),
+        (grid(horizon__T__x=[1]), ["point 0", "horizon.T.x", "not a mapping"]),
+        (grid(robot__scale__link7__mass=[2]), ["point 0", "robot.scale", "no link 'link7'"]),
+        (grid(robot__scale__link2__mass=[1, 0]), ["point 1", "robot.scale.link2.mass", "positive"]),
+        (grid(robot__scale__link2__width=[1]), ["point 0", "robot.scale.link2.width", "mass or"]),
+    ],
+)
+def test_a_bad_field_or_value_is_a_problem_error_before_any_solve(
+    tmp_path, monkeypatch, capsys, design, words
+):
+    """Each damaged sweep (unknown path, invalid value, unknown joint, a list entry that is not
+    there, a path through a scalar, an unknown link, a zero scale, an unknown scale) is a
+    ProblemError naming the sweep file, the point and the field; ``planner sweep`` exits 2 with
+    one stderr line, and no point was planned (the plan function is never called)."""
+    import planner.planning
+
+    monkeypatch.setattr(planner.planning, "plan", lambda *a, **k: pytest.fail("a point was planned"))
+    path = sweep_file(tmp_path, design)
+    with pytest.raises(ProblemError) as info:
+        Sweep.from_yaml(path)
+    for word in [str(path), *words]:
+        assert word in str(info.value)
+    code = main(["sweep", str(path), "--executor", "serial", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and words[1] in err
+    assert not (tmp_path / "out" / "points.parquet").exists()
+
+
+def test_the_base_problem_must_exist_and_validate(tmp_path):
+    """Damaged: a sweep naming a missing problem file, and one whose base problem is invalid, are
+    ProblemErrors naming the file."""
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"problem": "missing.yaml", **grid(horizon__max=[6])}))
+    with pytest.raises(ProblemError, match="missing.yaml"):
+        Sweep.from_yaml(path)
+    (tmp_path / "bad.yaml").write_text(CHEAP.replace("max: 8.0", "max: -8.0"))
+    path.write_text(yaml.safe_dump({"problem": "bad.yaml", **grid(horizon__max=[6])}))
+    with pytest.raises(ProblemError, match="bad.yaml"):
+        Sweep.from_yaml(path)
+
+
+# ---------------------------------------------------------------------------- robot parameters
+def test_a_scaled_link_has_the_scaled_mass_inertia_and_lengths():
+    """robot.scale.link2: mass x2 and length x1.5 on Spong's Acrobot: link 2's mass 2 kg, its
+    centre of mass at 1.5 m, its inertia 0.33 x 2 x 1.5^2 kg m^2 and the tip frame at 3 m from
+    joint 2; link 1 and joint 2's origin (link 1's length) unchanged; all to 1e-12. Damaged: an
+    unknown link, a link without inertial and malformed XML raise ValueError."""
+    text = urdf_path("spong_acrobot").read_text()
+    base = Robot.from_urdf(urdf_path("spong_acrobot"))
+    scaled_text = scaled_urdf(text, {"link2": {"mass": 2.0, "length": 1.5}})
+    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"scaled_{os.getpid()}.urdf"
+    path.write_text(scaled_text)
+    try:
+        scaled = Robot.from_urdf(path)
+    finally:
+        path.unlink()
+    m0, m1 = base.model, scaled.model
+    assert m1.inertias[2].mass == pytest.approx(2.0, abs=1e-12)
+    assert np.allclose(m1.inertias[2].lever, [0, 0, 1.5], atol=1e-12)
+    assert np.allclose(m1.inertias[2].inertia, 0.33 * 2 * 1.5**2 * np.eye(3), atol=1e-12)
+    tip = m1.frames[m1.getFrameId("tip")].placement.translation
+    assert np.allclose(tip, [0, 0, 3.0], atol=1e-12)
+    assert np.allclose(m1.jointPlacements[2].translation, m0.jointPlacements[2].translation, atol=1e-12)
+    assert m1.inertias[1] == m0.inertias[1]
+    for scales, match in (
+        ({"link9": {"mass": 2.0}}, "no link"),
+        ({"base": {"mass": 2.0}}, "no <inertial>"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            scaled_urdf(text, scales)
+    with pytest.raises(ValueError, match="malformed"):
+        scaled_urdf(text[:-20], {"link2": {"mass": 2.0}})
+
+
+# ---------------------------------------------------------------------------- executors
+def square(x):
+    return x * x, os.getpid()
+
+
+def test_the_executor_kinds_run_a_task_and_bad_ones_are_input_errors(monkeypatch):
+    """serial runs the task in this process, processes in another (pid differs), both give the
+    result exactly; damaged: an unknown kind, workers = 0, a scheduler with the processes kind
+    and an unreachable PLANNER_SCHEDULER are InputErrors."""
+    with open_executor("serial") as ex:
+        assert ex.submit(square, 7).result() == (49, os.getpid())
+    with open_executor("processes", workers=1) as ex:
+        value, pid = ex.submit(square, 7).result()
+        assert value == 49 and pid != os.getpid()
+    with pytest.raises(InputError, match="expected one of"):
+        open_executor("threads").__enter__()
+    with pytest.raises(InputError, match="workers"):
+        open_executor("serial", workers=0).__enter__()
+    with pytest.raises(InputError, match="needs the dask executor"):
+        open_executor("processes", scheduler="tcp://127.0.0.1:1").__enter__()
+    monkeypatch.setenv("PLANNER_SCHEDULER", "tcp://127.0.0.1:1")
+    with pytest.raises(InputError, match="cannot connect"):
+        open_executor("dask").__enter__()
+
+
+# ---------------------------------------------------------------------------- the data set
+def test_a_crash_while_writing_leaves_the_previous_data_set(tmp_path, monkeypatch):
+    """A write of the data set that dies half-way (pyarrow raising after writing some bytes)
+    leaves the previous file: it reads back with its 2 rows, equal, and no temporary file is left.
+    Damaged: a truncated Parquet file is an InputError naming it."""
+    import pyarrow.parquet as pq
+
+    data = tmp_path / "points.parquet"
+    rows = [{"index": 0, "a": 1.0, "status": "solved"}, {"index": 1, "a": 2.0, "status": "failed"}]
+    write_rows(data, rows, ["a"])
+
+    def dies(table, f, **_):
+        f.write(b"PAR1 half a file")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pq, "write_table", dies)
+    with pytest.raises(OSError, match="disk full"):
+        write_rows(data, [*rows, {"index": 2, "a": 3.0, "status": "solved"}], ["a"])
+    monkeypatch.undo()
+    assert read_rows(data) == rows
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["points.parquet"]
+    damaged = tmp_path / "damaged.parquet"
+    damaged.write_bytes(data.read_bytes()[:-30])
+    with pytest.raises(InputError, match="damaged.parquet"):
+        read_rows(damaged)
+
+
+def test_planner_sweep_writes_rows_plots_and_trajectories_and_resumes(tmp_path, capsys):
+    """``planner sweep`` (serial) of 2 points of the cheap problem: exit 0, one plain progress line
+    per point on stderr (not a terminal), the data set has one row per point with its values
+    (exact), status solved, T* in [1, 8] s, passive residual < 1e-6 N m, the check's figures,
+    times, worker and run; a T* plot per field and a trajectory CSV per point (its last time =
+    T* to 1e-9 s). Damaged: running again without --resume exits 2 (the data set exists);
+    with --resume it plans nothing and the rows are unchanged."""
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 10]), trajectories=True)
+    out = tmp_path / "out"
+    code = main(["sweep", str(path), "--executor", "serial", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    lines = [line for line in captured.err.splitlines() if line.startswith("point ")]
+    assert len(lines) == 2 and all("solved, T* = " in line for line in lines), captured.err
+    rows = read_rows(out / "points.parquet")
+    assert [r["index"] for r in rows] == [0, 1]
+    assert [r["robot.joints.joint2.effort_limit"] for r in rows] == [8.0, 10.0]
+    for row in rows:
+        assert row["status"] == "solved" and 1.0 <= row["final_time"] <= 8.0
+        assert row["max_passive_residual"] < 1e-6 and row["check_ok"] is True
+        assert row["check_passive_residual"] is not None and row["solve_time_s"] > 0
+        assert row["worker"].endswith(f":{os.getpid()}") and row["error"] is None
+        csv = np.loadtxt(out / "trajectories" / f"point_{row['index']:05d}.csv", delimiter=",", skiprows=1)
+        assert csv[-1, 0] == pytest.approx(row["final_time"], abs=1e-9)
+    assert (out / "final_time_vs_robot.joints.joint2.effort_limit.png").stat().st_size > 1000
+    assert "2/2 points: 2 solved" in captured.out
+    code = main(["sweep", str(path), "--executor", "serial", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--resume" in err and err.count("\n") == 1
+    code = main(["sweep", str(path), "--executor", "serial", "--out", str(out), "--resume"])
+    assert code == 0 and "planned 0" in capsys.readouterr().out
+    assert read_rows(out / "points.parquet") == rows
+
+
+def test_a_resume_refuses_a_data_set_of_another_design(tmp_path):
+    """Damaged: a data set whose point 1 was planned at another value than the sweep's (8.5 for
+    10) is an InputError on resume naming point 1, and the data set is left as it was."""
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 10]))
+    out = tmp_path / "out"
+    rows = [
+        {"index": 0, "robot.joints.joint2.effort_limit": 8.0, "status": "solved"},
+        {"index": 1, "robot.joints.joint2.effort_limit": 8.5, "status": "solved"},
+    ]
+    write_rows(out / "points.parquet", rows, ["robot.joints.joint2.effort_limit"])
+    with open_executor("serial") as ex, pytest.raises(InputError, match="point 1"):
+        run_sweep(Sweep.from_yaml(path), out, ex, resume=True)
+    assert read_rows(out / "points.parquet") == rows
+
+
+# ---------------------------------------------------------------------------- faults on a LocalCluster
+@pytest.mark.slow
+def test_a_point_that_raises_is_recorded_and_the_others_go_on(tmp_path, cluster):
+    """On 2 Dask workers: point 1 sets the final joint-2 angle to 0.5 rad, which validates but
+    makes the task invalid when its OCP is built in the worker (the upright rest state is no
+    equilibrium): its row has status error and the ProblemError's text; points 0 and 2 are
+    solved; each index appears once. Damaged: the same design with 0.0 at point 1 raises nothing."""
+    path = sweep_file(tmp_path, grid(task__final__q__1=[0.0, 0.5, 0.0]))
+    report = run_sweep(Sweep.from_yaml(path), tmp_path / "out", cluster)
+    rows = read_rows(tmp_path / "out" / "points.parquet")
+    assert [r["index"] for r in rows] == [0, 1, 2]
+    assert [r["status"] for r in rows] == ["solved", "error", "solved"]
+    assert rows[1]["error"].startswith("ProblemError") and "not an equilibrium" in rows[1]["error"]
+    assert rows[0]["error"] is None and report.counts()["error"] == 1
+    assert {r["worker"] for r in rows} <= _worker_names(cluster)
+
+
+def _worker_names(executor) -> set[str]:
+    import socket
+
+    return {f"{socket.gethostname()}:{pid}" for pid in executor.client.run(os.getpid).values()}
+
+
+@pytest.mark.slow
+def test_an_interrupted_sweep_resumes_without_redoing_finished_points(tmp_path, cluster):
+    """On 2 Dask workers: a 5-point sweep interrupted (KeyboardInterrupt) after its 2nd finished
+    point leaves a data set of exactly the finished rows; the resume plans only the other 3
+    (counted: ``report.ran``), the 2 earlier rows keep their run id and values, and every index
+    0-4 appears once. Damaged: resuming without --resume is an InputError."""
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 9, 10, 11, 12]))
+    out = tmp_path / "out"
+    seen: list[int] = []
+
+    def stop(row):
+        seen.append(row["index"])
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(Sweep.from_yaml(path), out, cluster, on_row=stop)
+    first = read_rows(out / "points.parquet")
+    assert sorted(r["index"] for r in first) == sorted(seen)
+    with pytest.raises(InputError, match="--resume"):
+        run_sweep(Sweep.from_yaml(path), out, cluster)
+    report = run_sweep(Sweep.from_yaml(path), out, cluster, resume=True)
+    assert sorted(report.ran) == sorted(set(range(5)) - set(seen))
+    rows = read_rows(out / "points.parquet")
+    assert [r["index"] for r in rows] == [0, 1, 2, 3, 4]
+    assert all(r["status"] == "solved" for r in rows)
+    earlier = {r["index"]: r for r in first}
+    for row in rows:
+        if row["index"] in earlier:
+            assert row["run"] == earlier[row["index"]]["run"] and row == earlier[row["index"]]
+        else:
+            assert row["run"] != first[0]["run"]
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_task_is_retried_and_its_point_appears_once(tmp_path):
+    """On a fresh LocalCluster of 2 worker processes: while the sweep of 4 points runs, the worker
+    process running a point is killed (SIGKILL, by its pid from ``client.run(os.getpid)``) 0.5 s
+    into its task; the scheduler reruns the task on another worker: the data set has each index
+    0-3 exactly once, all solved, and no row was computed by the killed pid. Damaged: the pid
+    killed is gone from the cluster's workers (it really died)."""
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 9, 10, 11]))
+    out = tmp_path / "out"
+    with open_executor("dask", workers=2) as ex:
+        client = ex.client
+        pids = client.run(os.getpid)
+        result: dict = {}
+        thread = threading.Thread(
+            target=lambda: result.setdefault("report", run_sweep(Sweep.from_yaml(path), out, ex))
+        )
+        thread.start()
+        deadline = time.monotonic() + 30
+        busy = []
+        while not busy and time.monotonic() < deadline:
+            busy = [w for w, keys in client.processing().items() if keys]
+            time.sleep(0.05)
+        assert busy, "no task started"
+        time.sleep(0.5)
+        killed = pids[busy[0]]
+        os.kill(killed, signal.SIGKILL)
+        thread.join(timeout=120)
+        assert not thread.is_alive()
+        alive = set(client.run(os.getpid).values())
+    assert killed not in alive
+    rows = read_rows(out / "points.parquet")
+    assert [r["index"] for r in rows] == [0, 1, 2, 3]
+    assert all(r["status"] == "solved" for r in rows), [(r["status"], r["error"]) for r in rows]
+    assert all(not r["worker"].endswith(f":{killed}") for r in rows)
+    assert sorted(result["report"].ran) == [0, 1, 2, 3]
+
+
+# ---------------------------------------------------------------------------- the shipped sweep
+def test_the_shipped_sweep_has_100_points_and_a_subset_of_it_runs(tmp_path):
+    """problems/sweep_acrobot_design.yaml: 10 torque limits x 10 link-2 lengths = 100 points,
+    every one valid; 3 of them (0, 55, 99: the corners and the middle), cheapened by fixed fields
+    (30 intervals, no mesh refinement, the straight-line guess), run serially: one row each at
+    the design's values, each a finished status, and the solved ones within [1, 8] s. Damaged:
+    a subset index outside the design (100) is a ProblemError."""
+    shipped = ROOT / "problems" / "sweep_acrobot_design.yaml"
+    sweep = Sweep.from_yaml(shipped)
+    assert len(sweep.points) == 100 and sweep.fields == [
+        "robot.joints.joint2.effort_limit",
+        "robot.scale.link2.length",
+    ]
+    cheap = {
+        "transcription.intervals": 30,
+        "transcription.mesh_refinement": None,
+        "initial_guess": {"type": "linear"},
+    }
+    subset = Sweep.from_yaml(shipped, points=[0, 55, 99], fixed=cheap)
+    with open_executor("serial") as ex:
+        report = run_sweep(subset, tmp_path, ex)
+    assert [r["index"] for r in report.rows] == [0, 55, 99]
+    for row, point in zip(report.rows, subset.points, strict=True):
+        assert all(row[k] == v for k, v in point.values.items())
+        assert row["status"] in ("solved", "failed"), row["error"]
+        if row["status"] == "solved":
+            assert 1.0 <= row["final_time"] <= 8.0
+    with pytest.raises(ProblemError, match="point 100"):
+        Sweep.from_yaml(shipped, points=[100])
