@@ -31,7 +31,7 @@ UPSTREAM: dict[str, set[str]] = {
     "ocp": BASE | {"codegen"},
     "_mcap": BASE,
     "trajectory": BASE | {"_mcap"},
-    "interchange": BASE | {"robot", "trajectory", "_mcap"},
+    "interchange": BASE | {"robot", "robots", "trajectory", "_mcap"},
     "methods": BASE | {"robot", "robots", "trajectory", "codegen"},
     "tasks": BASE | {"problem", "robot", "robots", "ocp"},
     "checking": BASE | {"problem", "robot", "robots", "tasks", "trajectory"},
