@@ -31,6 +31,8 @@ GROUP_SECONDS = {
     "zoo-paa_three_link": 50,
     "notebook-03_planar_passive_first_joint": 45,
     "zoo-realaigym_acrobot": 40,
+    "test_sweep": 55,
+    "viewer": 30,
     "test_flexible": 35,
     "notebook-06_beyond_rigid_chains": 30,
 }

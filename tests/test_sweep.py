@@ -177,6 +177,7 @@ def square(x):
     return x * x, os.getpid()
 
 
+@pytest.mark.slow
 def test_the_executor_kinds_run_a_task_and_bad_ones_are_input_errors(monkeypatch):
     """serial runs the task in this process, processes in another (pid differs), both give the
     result exactly; damaged: an unknown kind, workers = 0, a scheduler with the processes kind
@@ -368,6 +369,7 @@ def test_a_worker_killed_mid_task_is_retried_and_its_point_appears_once(tmp_path
 
 
 # ---------------------------------------------------------------------------- the shipped sweep
+@pytest.mark.slow
 def test_the_shipped_sweep_has_100_points_and_a_subset_of_it_runs(tmp_path):
     """problems/sweep_acrobot_design.yaml: 10 torque limits x 10 link-2 lengths = 100 points,
     every one valid; 3 of them (0, 55, 99: the corners and the middle), cheapened by fixed fields

@@ -336,6 +336,7 @@ def _meta(page: Path) -> dict:
     return json.loads(page.read_text().split("var meta = ", 1)[1].split(";\n", 1)[0])
 
 
+@pytest.mark.slow
 def test_solve_simulate_and_show_from_the_recorded_problem(tmp_path, capsys):
     """End to end on a small problem file: `planner solve` writes animation.html and records its
     problem (with its file) in trajectory.mcap, so `planner show DIR --gif` needs no --problem and
