@@ -398,3 +398,18 @@ def test_the_shipped_sweep_has_100_points_and_a_subset_of_it_runs(tmp_path):
             assert 1.0 <= row["final_time"] <= 8.0
     with pytest.raises(ProblemError, match="point 100"):
         Sweep.from_yaml(shipped, points=[100])
+
+
+@pytest.mark.slow
+def test_the_shipped_sweep_s_nominal_point_plans_on_dask_as_the_shipped_problem(tmp_path, cluster):
+    """Point 44 of problems/sweep_acrobot_design.yaml (|tau2| <= 8 N m, link 2 at 1.0 x: the
+    shipped Spong problem itself), with the whole default pipeline, on the two-worker Dask
+    cluster: solved at the shipped plan's T* = 2.74189 s (5e-6 s, as tests/test_swing_up.py
+    asserts it). The random search's screening asks for worker processes ("auto"), which a Dask
+    worker (daemonic) may not start: it runs its starts in the worker instead (before that, every
+    point of the shipped sweep raised "daemonic processes are not allowed to have children")."""
+    subset = Sweep.from_yaml(ROOT / "problems" / "sweep_acrobot_design.yaml", points=[44])
+    report = run_sweep(subset, tmp_path, cluster)
+    (row,) = report.rows
+    assert row["status"] == "solved", row["error"]
+    assert row["final_time"] == pytest.approx(2.74189, abs=5e-6)

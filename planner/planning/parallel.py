@@ -66,8 +66,17 @@ def solve_start(job: CoarseJob) -> tuple[NLPResult, list[Step]]:
     return solution.result, solution.steps
 
 
+def can_fork_workers() -> bool:
+    """Whether this process may start worker processes: not in a daemonic process (a Dask worker,
+    a pool's worker), which Python forbids to have children."""
+    return not multiprocessing.current_process().daemon
+
+
 def default_workers() -> int:
-    """Worker processes of a local pool: the cores this process may use (at most 8)."""
+    """Worker processes of a local pool: the cores this process may use (at most 8); 1 in a
+    process that may not start any (:func:`can_fork_workers`)."""
+    if not can_fork_workers():
+        return 1
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
@@ -90,4 +99,4 @@ def local_pool(workers: int) -> Iterator[Executor]:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-__all__ = ["CoarseJob", "coarse_solver", "default_workers", "local_pool", "solve_start"]
+__all__ = ["CoarseJob", "can_fork_workers", "coarse_solver", "default_workers", "local_pool", "solve_start"]

@@ -27,7 +27,7 @@ from ..ocp.solve import OCPSolution, Schedule, uniform_fractions
 from ..problem import Problem, ScreeningSpec
 from ..tasks import TaskOCP
 from .budget import Budget
-from .parallel import CoarseJob, local_pool, solve_start
+from .parallel import CoarseJob, can_fork_workers, local_pool, solve_start
 from .steps import ocp_solver, transcription_of
 
 
@@ -368,6 +368,12 @@ def screen(
     record = Screening(f"{tr.method} degree {tr.degree}, N = {tr.intervals}{scaled}")
     record.schedule = [dataclasses.asdict(step) for step in schedule.steps]
     with contextlib.ExitStack() as stack:
+        if executor is None and workers > 1 and len(guesses) > 1 and not can_fork_workers():
+            say(
+                f"screening: {workers} workers asked, but this process is a worker itself (a Dask worker's "
+                "tasks are daemonic); the starts run here, one after another"
+            )
+            workers = 1
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
         batch = max(1, workers if executor is not None else 1)
