@@ -415,3 +415,19 @@ def test_cli_no_free_path_exits_1_with_the_reason(tmp_path, capsys):
     assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 1
     err = capsys.readouterr().err.strip()
     assert "no collision-free path" in err and len(err.splitlines()) == 1, err
+
+
+@pytest.mark.parametrize("name", ["planar_paa", "book_utgr"])
+def test_a_locked_joint_keeps_its_links_shapes(name):
+    """robot.locked(joint2, 0.3): Pinocchio merges link 2 into joint 1's body, and link 2 keeps
+    its own capsule, from its origin to joint 3 (its end points equal the unlocked robot's at
+    q2 = 0.3, 1e-12 m; the merged body's segments had run from the shoulder straight to joint 3)."""
+    robot = load(name)
+    locked = robot.locked("joint2", 0.3)
+    free, _ = link_capsules(robot, 0.05)
+    held, _ = link_capsules(locked, 0.05)
+    assert [c.link for c in held] == [c.link for c in free] == ["link1", "link2", "link3"]
+    q = np.array([0.2, 0.3, -0.4])
+    np.testing.assert_allclose(
+        capsule_points_numeric(locked, held, q[[0, 2]]), capsule_points_numeric(robot, free, q), atol=1e-12
+    )

@@ -14,7 +14,9 @@ from, in order:
    ``tip``), with the default radius.
 
 A link attached to its parent by a fixed joint (a ``tip``) has no capsule of its own unless the
-URDF or the problem gives it geometry: its origin is already an end point of its parent's.
+URDF or the problem gives it geometry: its origin is already an end point of its parent's. A
+link below a locked joint (``robot.locked``, merged by Pinocchio into its parent's body) keeps
+its own segments, and its origin ends its parent's.
 """
 
 from __future__ import annotations
@@ -117,12 +119,13 @@ def link_capsules(
         if name not in known:
             raise RobotError(f"unknown or fixed link '{name}'; the moving links are {known}")
     urdf = _urdf_collisions(robot.urdf_xml)
+    primary = _primary_links(robot)
     capsules: list[Capsule] = []
     notes: list[str] = []
     for fid, frame in enumerate(model.frames):
         if frame.type != pin.FrameType.BODY or frame.parentJoint == 0:
             continue
-        name, j = frame.name, frame.parentJoint
+        name = frame.name
         spec = links.get(name, LinkGeometry())
         if not spec.collide:
             continue
@@ -137,19 +140,20 @@ def link_capsules(
             continue
         for _, _, source in urdf.get(name, []):
             notes.append(f"link '{name}': {source} collision geometry not read; its joint segments are used")
-        primary = model.frames[frame.parentFrame].type == pin.FrameType.JOINT
-        if not primary:
+        if fid not in primary:
             continue  # a fixed child: its origin ends its parent's segments
         ends = [
             k
             for k, f in enumerate(model.frames)
-            if (f.type == pin.FrameType.JOINT and model.parents[f.parentJoint] == j)
-            or (
-                f.type == pin.FrameType.BODY
-                and f.parentJoint == j
-                and k != fid
-                and model.frames[f.parentFrame].type == pin.FrameType.FIXED_JOINT
+            if k != fid
+            and (
+                f.type == pin.FrameType.JOINT
+                or (
+                    f.type == pin.FrameType.BODY
+                    and model.frames[f.parentFrame].type == pin.FrameType.FIXED_JOINT
+                )
             )
+            and _owner(model, k, primary) == fid
         ]
         ends = [k for k in ends if np.linalg.norm(_origin_in(model, fid, k)) > 1e-12]
         if not ends:
@@ -160,6 +164,37 @@ def link_capsules(
         for k in ends:
             capsules.append(Capsule(name, (fid, k), np.zeros((2, 3)), radius or default_radius, "joints"))
     return capsules, notes
+
+
+def _primary_links(robot: Robot) -> set[int]:
+    """The body frames that carry segments of their own: a moving link below its joint, or below
+    a locked joint (``robot.locked``: the link merged into its parent's joint still has its own
+    shape, from its origin to its children); not a fixed child (a ``tip``)."""
+    model, locked = robot.model, set(robot.locked_joints)
+    out = set()
+    for fid, f in enumerate(model.frames):
+        if f.type != pin.FrameType.BODY or f.parentJoint == 0:
+            continue
+        parent = model.frames[f.parentFrame]
+        below_locked = parent.type == pin.FrameType.FIXED_JOINT and parent.name in locked
+        if parent.type == pin.FrameType.JOINT or below_locked:
+            out.add(fid)
+    return out
+
+
+def _owner(model: pin.Model, k: int, primary: set[int]) -> int | None:
+    """The link (a frame of ``primary``) that frame k hangs from: up its parent frames through the
+    fixed ones. In a reduced model a locked joint's frame is its own parent; it hangs from the
+    nearest link before it on the same joint."""
+    f, seen = model.frames[k].parentFrame, set()
+    while f not in primary:
+        frame = model.frames[f]
+        if frame.parentFrame == f or f in seen:
+            before = [b for b in primary if b < f and model.frames[b].parentJoint == frame.parentJoint]
+            return max(before) if before else None
+        seen.add(f)
+        f = frame.parentFrame
+    return f
 
 
 def _origin_in(model: pin.Model, fid: int, k: int) -> np.ndarray:
