@@ -48,13 +48,14 @@ demo: $(STAMP)
 # problems, handed out heaviest first in the order tests/conftest.py sorts them, which
 # --no-loadscope-reorder keeps).
 # The 30 slowest tests are listed at the end, so every CI log shows where the time goes.
-# The browser tests of animation.html (tests/test_viewer.py) run Debian's Chromium; as root on a
-# Debian machine without it, `make test` installs it (apt-get install chromium: about 25 s). Where
-# it cannot, those tests skip and say why.
+# The browser tests of animation.html (tests/test_viewer.py) run Debian's Chromium; on a Debian
+# machine without it, `make test` installs it (apt-get install chromium: about 25 s), as root or
+# through sudo without a password. Where it cannot, those tests skip and say why.
+APT := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo -n apt-get)
 browser:
-	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
-	  { apt-get install -y -q chromium >/dev/null 2>&1 || { apt-get update -q >/dev/null 2>&1 && \
-	    apt-get install -y -q chromium >/dev/null 2>&1; }; }; } || \
+	@command -v chromium >/dev/null 2>&1 || { command -v apt-get >/dev/null 2>&1 && \
+	  { $(APT) install -y -q chromium >/dev/null || { $(APT) update -q >/dev/null && \
+	    $(APT) install -y -q chromium >/dev/null; }; }; } || \
 	  echo "make: no Chromium (Debian: apt-get install chromium); the browser tests will skip" >&2
 
 test: $(STAMP) browser

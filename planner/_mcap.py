@@ -44,6 +44,11 @@ TORQUE_SCHEMA = {
 }
 
 
+def stamp_ns(t: float) -> int:
+    """The MCAP log time [ns] of a sample at time t [s]: round(t 1e9)."""
+    return int(round(float(t) * 1e9))
+
+
 TOPICS = ("/joint_states", "/torques")
 """The planner's own topics (what :func:`read` reads back)."""
 
@@ -70,7 +75,7 @@ def write(
         joint_channel = writer.register_channel("/joint_states", "json", js)
         torque_channel = writer.register_channel("/torques", "json", ts)
         for i, t in enumerate(s.t):
-            stamp = int(round(float(t) * 1e9))
+            stamp = stamp_ns(t)
             joint = {
                 "t": float(t),
                 "name": trajectory.joint_names,

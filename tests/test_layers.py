@@ -46,7 +46,7 @@ UPSTREAM: dict[str, set[str]] = {
     "executors": BASE | {"planning"},
     "sweep": BASE | {"problem", "robots", "tasks", "planning"},
     "plot": BASE,
-    "viewer": BASE | {"problem", "robot", "robots", "trajectory"},
+    "viewer": BASE | {"problem", "robot", "robots", "trajectory", "_mcap"},
     "output": BASE | {"plot", "trajectory", "problem", "viewer", "_mcap"},
     "cli": None,  # the command line may use every room
     "__init__": None,

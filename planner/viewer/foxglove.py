@@ -44,10 +44,11 @@ import numpy as np
 import pinocchio as pin
 
 from .._atomic import write_atomic
+from .._mcap import stamp_ns
 from ..errors import InputError
 from .foxglove_schemas import PRIMITIVE_FIELDS, frame_transforms, scene_update
 from .foxglove_schemas import time as time_schema
-from .scene import RobotScene
+from .scene import RobotScene, quaternion_xyzw
 
 TF_TOPIC = "/tf"
 SCENE_TOPIC = "/scene"
@@ -76,10 +77,6 @@ class Link:
     parent_frame: int | None
     """the parent link's body frame (None: the world)"""
 
-
-def stamp_ns(t: float) -> int:
-    """The MCAP log time [ns] of time t [s] (as ``planner._mcap`` writes it)."""
-    return int(round(float(t) * 1e9))
 
 
 def _time(ns: int) -> dict[str, int]:
@@ -180,10 +177,7 @@ def relative_transforms(scene: RobotScene, links: Sequence[Link], qs: np.ndarray
 
 
 def _quaternion(R: np.ndarray) -> dict[str, float]:
-    x, y, z, w = pin.Quaternion(np.asarray(R, dtype=float)).normalized().coeffs()
-    if w < 0:
-        x, y, z, w = -x, -y, -z, -w
-    return {"x": float(x), "y": float(y), "z": float(z), "w": float(w)}
+    return dict(zip("xyzw", quaternion_xyzw(R), strict=True))
 
 
 def _vector(p) -> dict[str, float]:

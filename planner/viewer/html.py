@@ -30,7 +30,7 @@ import numpy as np
 
 from .._atomic import write_atomic
 from ..errors import InputError
-from .scene import RobotScene
+from .scene import RobotScene, quaternion_xyzw
 
 FPS = 60
 """animation frames per second of trajectory time (the clip interpolates between them)"""
@@ -211,19 +211,13 @@ def scene_commands(scene: RobotScene, motions: Sequence[Motion], fps: int = FPS)
             c = clip.clips.setdefault(path, animation.AnimationClip(fps=fps))
             for n, frame in enumerate(frames):
                 c.set_property(float(frame), "position", "vector3", [float(x) for x in pose[n, :3, 3]])
-                c.set_property(float(frame), "quaternion", "quaternion", _quaternion(pose[n, :3, :3]))
+                turn = list(quaternion_xyzw(pose[n, :3, :3]))
+                c.set_property(float(frame), "quaternion", "quaternion", turn)
                 if scale is not None:
                     c.set_property(float(frame), "scale", "vector3", [float(x) for x in scale[n]])
         parts[motion.label] = names
     send(commands.SetAnimation(clip, play=False, repetitions=1))
     return out, {"parts": parts, "duration": duration, "fps": fps, "obstacles": len(scene.obstacles)}
-
-
-def _quaternion(R: np.ndarray) -> list[float]:
-    """three.js's (x, y, z, w) of a rotation matrix."""
-    from scipy.spatial.transform import Rotation
-
-    return [float(x) for x in Rotation.from_matrix(R).as_quat()]
 
 
 def _torque_svg(motions: Sequence[Motion], duration: float) -> tuple[str, list[float]]:

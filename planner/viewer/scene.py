@@ -165,6 +165,14 @@ class RobotScene:
         return max(0.1, float(np.max(np.linalg.norm(pts, axis=1), initial=0.0)))
 
 
+def quaternion_xyzw(R: np.ndarray) -> tuple[float, float, float, float]:
+    """A rotation matrix's unit quaternion as (x, y, z, w) (three.js's and Foxglove's order), w >= 0."""
+    x, y, z, w = pin.Quaternion(np.asarray(R, dtype=float)).normalized().coeffs()
+    if w < 0:
+        x, y, z, w = -x, -y, -z, -w
+    return float(x), float(y), float(z), float(w)
+
+
 def _origin(element: ET.Element | None) -> np.ndarray:
     M = np.eye(4)
     if element is None:
