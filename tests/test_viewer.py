@@ -169,7 +169,7 @@ def test_scene_reads_package_meshes_of_example_robot_data():
     assert all(v.mesh.is_file() and v.mesh.suffix == ".dae" for v in scene.visuals)
 
 
-def test_scene_obstacles_of_a_problem():
+def test_scene_obstacles_of_a_problem(tmp_path):
     """The problem's planar obstacles become prisms around the robot's plane (seed 003's two
     discs, in the x-y plane: their 48 vertices lie on the circle, 1e-12 m)."""
     problem = Problem.from_yaml(ROOT / "problems" / "seed003_obstacles_min_time.yaml")
@@ -178,6 +178,8 @@ def test_scene_obstacles_of_a_problem():
     scene = robot_scene(load_robot(problem), problem)
     specs = problem.scene.obstacles
     assert len(scene.obstacles) == len(specs)
+    page = write_animation(Path(tmp_path) / "obstacles.html", scene, [Motion("plan", swing(scene.robot))])
+    assert _meta(page)["obstacles"] == len(specs)
     for ob, spec in zip(scene.obstacles, specs, strict=True):
         assert ob.kind == "prism"
         if spec.type == "circle":
@@ -294,9 +296,17 @@ def test_animation_plays_in_chromium_and_shows_the_motion(browser, tmp_path):
     assert _moved(first, last, hung) and _moved(first, last, stood)
     assert not _moved(first, last, (20, 680))
 
-    page.evaluate("viewer.animator.mixer.timeScale = 4; planner.seek(0); planner.play()")
+    page.evaluate("planner.seek(0)")
+    page.select_option("#speed", "4")  # the page's own controls: speed, then play
+    page.click("#play")
     page.wait_for_function("!planner.playing()", timeout=20000)
     assert page.evaluate("planner.time()") == pytest.approx(2.0, abs=1e-6)
+    assert page.evaluate("viewer.animator.mixer.timeScale") == 4.0
+    page.wait_for_timeout(100)
+    assert page.text_content("#play") == "play" and page.text_content("#clock") == "2.000 s"
+    cursor = float(page.evaluate("parseFloat(document.getElementById('cursor').style.left)"))
+    box = page.evaluate("meta.plot_box")
+    assert cursor == pytest.approx(100 * box[1], abs=0.5)  # the torque plot's cursor at t = T
     page.close()
 
     still = swing(robot, q0=[np.pi, 0.0], q1=[np.pi, 0.0])
@@ -304,6 +314,29 @@ def test_animation_plays_in_chromium_and_shows_the_motion(browser, tmp_path):
     page, _, _ = _open(browser, path)
     first, last = _view_pixels(page, 0.0), _view_pixels(page, 2.0)
     assert not _moved(first, last, hung) and not _moved(first, last, stood)
+    page.close()
+
+
+def test_meshes_and_obstacles_are_in_the_browser_s_scene(browser, tmp_path):
+    """In Chromium: the UR5's page has a mesh object at each of its seven visuals' paths (the DAE
+    files embedded and loaded), and seed 003's page its three obstacles (and no fourth); no page
+    error."""
+    from planner.tasks.robot_from_problem import load_robot
+
+    ur5 = robot_scene(robots.load("example-robot-data:ur5"))
+    traj = swing(ur5.robot, T=0.5, n=6, q1=[1.0, -1.0, 1.0, 0.5, 0.5, 0.5])
+    page, _, errors = _open(browser, write_animation(tmp_path / "ur5.html", ur5, [Motion("plan", traj)]))
+    visuals = [p for p in page.evaluate("planner.parts")["plan"] if "/visual" in p]
+    assert len(visuals) == 7 and all(page.evaluate(f"planner.found({p!r})") for p in visuals), visuals
+    assert not errors, errors
+    page.close()
+    problem = Problem.from_yaml(ROOT / "problems" / "seed003_obstacles_min_time.yaml")
+    scene = robot_scene(load_robot(problem), problem)
+    path = write_animation(tmp_path / "s3.html", scene, [Motion("plan", swing(scene.robot))])
+    page, _, errors = _open(browser, path)
+    found = [page.evaluate(f"planner.found('/planner/obstacles/{i}')") for i in range(4)]
+    assert len(problem.scene.obstacles) == 3 and found == [True, True, True, False]
+    assert not errors, errors
     page.close()
 
 

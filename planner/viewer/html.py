@@ -326,8 +326,11 @@ button.onclick = function () {{ if (viewer.animator.playing) planner.pause(); el
 slider.oninput = function () {{ planner.seek(parseFloat(slider.value)); }};
 document.getElementById("speed").onchange = function (e) {{
   viewer.animator.mixer.timeScale = parseFloat(e.target.value); }};
+var wasPlaying = false;
 (function tick() {{
-  if (viewer.animator.playing) show(viewer.animator.time);
+  var playing = viewer.animator.playing;
+  if (playing || wasPlaying) show(viewer.animator.time);  // and once more when it stops: at its end
+  wasPlaying = playing;
   button.textContent = viewer.animator.playing ? "pause" : "play";
   requestAnimationFrame(tick);
 }})();
