@@ -269,22 +269,34 @@ def _monte_carlo_lines(rates: dict) -> list[str]:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
+    from contextlib import nullcontext
+
     from rich.console import Console
 
     from ._atomic import write_atomic
     from ._json import json_dumps
     from .closed_loop.cases import success_rates
+    from .executors import open_executor
     from .robustness import robustness
 
     problem = _load_problem(args.problem)
     console = _stderr_console(args.quiet)
     console.print(f"planning the reference of {problem.name} ...")
-    study = robustness(
-        problem,
-        controllers=args.controllers,
-        case_sets=args.cases,
-        progress=not args.quiet,
+    if args.scheduler and args.executor is None:
+        args.executor = "dask"
+    where = (
+        nullcontext(None)
+        if args.executor is None
+        else open_executor(args.executor, args.scheduler, log=lambda msg: console.print(msg))
     )
+    with where as executor:
+        study = robustness(
+            problem,
+            controllers=args.controllers,
+            case_sets=args.cases,
+            progress=not args.quiet and executor is None,
+            executor=executor,
+        )
     Console(width=None if sys.stdout.isatty() else 160).print(_study_table(study))
     rates = success_rates(study.runs)
     if args.out:
@@ -436,6 +448,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cases", nargs="*", help="override verify.cases")
     p.add_argument("--out", help="write verify.json and the nominal closed-loop CSVs here")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument(
+        "--executor",
+        choices=["dask", "processes", "serial"],
+        help="run the closed loops as tasks there (default: one after another in this process)",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDR", help="a Dask scheduler, tcp://HOST:PORT (implies --executor dask)"
+    )
     p.set_defaults(func=_cmd_verify)
 
     p = sub.add_parser("simulate", help="one nominal closed-loop run of a problem's plan, with outputs")

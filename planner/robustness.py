@@ -26,10 +26,12 @@ def robustness(
     controllers: list[str] | None = None,
     case_sets: list[str] | None = None,
     progress: bool = False,
+    executor=None,
 ) -> Study:
     """Plan the problem's reference (unless its controllers plan online or steer to the final state
     by their own law), then simulate every
-    controller in every case of its verify section (or of ``controllers`` / ``case_sets``)."""
+    controller in every case of its verify section (or of ``controllers`` / ``case_sets``);
+    ``executor``: where the runs of a planned reference go (:func:`planner.closed_loop.run_study`)."""
     robot = load_robot(problem)
     names = controllers or problem.verify.controllers
     if any(n in ONLINE_CONTROLLERS for n in names):
@@ -60,7 +62,14 @@ def robustness(
         reference = planned.trajectory
         x0 = initial_state(planned.task, reference)
     study = run_study(
-        problem, robot, reference, x0=x0, controllers=names, case_sets=case_sets, progress=progress
+        problem,
+        robot,
+        reference,
+        x0=x0,
+        controllers=names,
+        case_sets=case_sets,
+        progress=progress,
+        executor=executor,
     )
     study.plan = planned
     return study

@@ -97,6 +97,15 @@ class Trajectory:
         self._state_at: _Horner | None = None
         self._u_at: _Horner | None = None
 
+    def with_passive_torque(self, passive_torque: PassiveTorque | None) -> Trajectory:
+        """A copy whose joint-space passive forces are ``passive_torque`` (None: none). With None
+        the copy holds only arrays and polynomials, no robot: it travels to a worker process,
+        which gives it its own robot's ``passive_torque_numeric`` back."""
+        copy = object.__new__(Trajectory)
+        copy.__dict__.update(self.__dict__)
+        copy._passive = passive_torque
+        return copy
+
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_samples(

@@ -41,7 +41,7 @@ UPSTREAM: dict[str, set[str]] = {
     "sim": BASE | {"robot", "trajectory", "control", "_bridge"},
     "metrics": BASE | {"robot", "trajectory", "sim", "control"},
     "closed_loop": BASE
-    | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking"},
+    | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking", "tasks"},
     "robustness": BASE | {"problem", "tasks", "planning", "closed_loop"},
     "executors": BASE | {"planning"},
     "sweep": BASE | {"problem", "robots", "tasks", "planning"},

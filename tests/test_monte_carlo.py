@@ -93,3 +93,28 @@ def test_verify_runs_monte_carlo_cases_and_reports_their_rate(tmp_path, capsys):
     assert main(["verify", str(path), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "verify.cases" in err and "samples" in err
+
+
+def test_verify_s_runs_through_an_executor_are_the_serial_ones(tmp_path):
+    """The study's runs as tasks of a two-process pool (each worker loads the problem's robot and
+    builds its own controller: nothing but the problem, the reference's polynomials and the case
+    travels) give the serial study's rows exactly: every final error, peak torque and success
+    bit for bit, in the same order; the Monte-Carlo rate is the same."""
+    from planner.executors import open_executor
+    from planner.problem import Problem
+    from planner.robustness import robustness
+
+    data = json.loads(json.dumps(TINY))
+    data["verify"]["controllers"] = ["tvlqr"]
+    mc = {"monte_carlo": {"samples": 3, "seed": 5, "params": 10, "delay": 1}}
+    data["verify"]["cases"] = ["nominal", mc]
+    path = tmp_path / "mc.yaml"
+    path.write_text(yaml.safe_dump(data))
+    problem = Problem.from_yaml(path)
+    serial = robustness(problem)
+    with open_executor("processes", workers=2) as executor:
+        pooled = robustness(Problem.from_yaml(path), executor=executor)
+    keys = ("controller", "case", "success", "final_error", "max_abs_u", "torque_cost")
+    assert [[r[k] for k in keys] for r in pooled.table()] == [[r[k] for k in keys] for r in serial.table()]
+    assert success_rates(pooled.runs) == success_rates(serial.runs)
+    assert pooled.runs[0].result.trajectory.tau(np.array([0.5])).shape == (1, 2)  # its robot given back

@@ -413,3 +413,27 @@ def test_the_shipped_sweep_s_nominal_point_plans_on_dask_as_the_shipped_problem(
     (row,) = report.rows
     assert row["status"] == "solved", row["error"]
     assert row["final_time"] == pytest.approx(2.74189, abs=5e-6)
+
+
+@pytest.mark.slow
+def test_planner_verify_runs_its_cases_on_dask(tmp_path, capsys):
+    """`planner verify FILE --executor dask` (a LocalCluster of this machine's workers): the same
+    verify.json rows as the run in this process (every number bit for bit), and the line that
+    says where the runs went."""
+    import json
+
+    import yaml
+    from test_cli_closed_loop import TINY
+
+    data = json.loads(json.dumps(TINY))
+    data["verify"]["controllers"] = ["tvlqr"]
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["verify", str(path), "--out", str(tmp_path / "here"), "--quiet"]) == 0
+    assert main(["verify", str(path), "--out", str(tmp_path / "dask"), "--executor", "dask"]) == 0
+    assert "Dask at tcp://" in capsys.readouterr().err
+    here, there = (json.loads((tmp_path / d / "verify.json").read_text())["runs"] for d in ("here", "dask"))
+    drop = ("wall_time",)
+    assert [{k: v for k, v in r.items() if k not in drop} for r in there] == [
+        {k: v for k, v in r.items() if k not in drop} for r in here
+    ]

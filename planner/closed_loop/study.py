@@ -109,9 +109,13 @@ def run_study(
     controllers: list[str] | None = None,
     case_sets: list[str] | None = None,
     progress: bool = False,
+    executor=None,
 ) -> Study:
     """Simulate every controller tracking ``reference`` in every case, from ``x0`` (default:
-    the reference's start)."""
+    the reference's start). ``executor`` (a :class:`concurrent.futures.Executor`, e.g.
+    :func:`planner.executors.open_executor`'s): each run is a task (:func:`run_case`) that
+    rebuilds the robot and the controller from the problem in its worker; the same runs, in the
+    same order (arms with brakes run here)."""
     spec = study_spec(problem, case_sets)
     names = controllers or spec.controllers
     if any(n in ONLINE_CONTROLLERS + GOAL_CONTROLLERS for n in names):
@@ -126,6 +130,19 @@ def run_study(
     runs: list[Run] = []
     bar = _progress(progress, len(names) * len(cases))
     limits = _brake_limits(problem, reference, names)
+    if executor is not None and limits is None:
+        portable = reference.with_passive_torque(None)
+        jobs = [CaseJob(problem, portable, n, c, x0, duration, x_goal, spec) for n in names for c in cases]
+        futures = [executor.submit(run_case, job) for job in jobs]
+        for job, future in zip(jobs, futures, strict=True):
+            result, s, converged, wall, clearance = future.result()
+            result.trajectory = result.trajectory.with_passive_torque(robot.passive_torque_numeric)
+            runs.append(Run(job.controller, job.case.name, result, s, converged, wall, clearance))
+            if bar is not None:
+                bar.advance(bar.task_ids[0])
+        if bar is not None:
+            bar.stop()
+        return Study(problem, robot, reference, runs)
     for name in names:
         if limits is None:
             controller = make_controller(name, robot, reference, spec)
@@ -137,18 +154,70 @@ def run_study(
             result, wall = _simulate_case(robot, controller, x0, duration, spec, case, limits)
             s = scores_of(result, robot, x_goal)
             clearance = least_clearance(problem, robot, result)
-            converged = (
-                result.ok
-                and s.final_error < spec.success_tolerance
-                and (s.success or s.swingup_time is None)
-                and (clearance is None or clearance >= 0.0)
-            )
-            runs.append(Run(name, case.name, result, s, bool(converged), wall, clearance))
+            converged = _succeeded(result, s, clearance, spec)
+            runs.append(Run(name, case.name, result, s, converged, wall, clearance))
             if bar is not None:
                 bar.advance(bar.task_ids[0])
     if bar is not None:
         bar.stop()
     return Study(problem, robot, reference, runs)
+
+
+@dataclass(frozen=True)
+class CaseJob:
+    """One closed-loop run as a task: plain data and the problem (no robot, no CasADi object)."""
+
+    problem: Problem
+    reference: Trajectory
+    """without passive forces (:meth:`Trajectory.with_passive_torque`): arrays and polynomials"""
+    controller: str
+    case: Case
+    x0: np.ndarray
+    duration: float
+    x_goal: np.ndarray
+    spec: VerifySpec
+
+
+_WORKER: dict[tuple, object] = {}
+
+
+def _cached(key: tuple, build):
+    """A worker's robot and controllers, built once per problem (and reference, for a law)."""
+    if key not in _WORKER:
+        while len(_WORKER) >= 8:
+            del _WORKER[next(iter(_WORKER))]
+        _WORKER[key] = build()
+    return _WORKER[key]
+
+
+def run_case(job: CaseJob) -> tuple[SimulationResult, Scores, bool, float, float | None]:
+    """Simulate and score one run (in a worker): its result (with a trajectory that carries no
+    robot), scores, success, wall time and least clearance."""
+    from ..tasks.robot_from_problem import load_robot
+
+    problem = job.problem
+    key = (problem.model_dump_json(), str(problem.path))
+    robot = _cached(key, lambda: load_robot(problem))
+    reference = job.reference.with_passive_torque(robot.passive_torque_numeric)
+    spec = job.spec
+    law = (job.controller, spec.model_dump_json(), reference.state_pp.c.tobytes())
+    controller = _cached((*key, *law), lambda: make_controller(job.controller, robot, reference, spec))
+    result, wall = _simulate_case(robot, controller, job.x0, job.duration, spec, job.case)
+    s = scores_of(result, robot, job.x_goal)
+    clearance = least_clearance(problem, robot, result)
+    result.trajectory = result.trajectory.with_passive_torque(None)
+    return result, s, _succeeded(result, s, clearance, spec), wall, clearance
+
+
+def _succeeded(result: SimulationResult, s: Scores, clearance: float | None, spec: VerifySpec) -> bool:
+    """A run succeeds: it did not diverge, ends within the tolerance of the goal (and, for a
+    swing-up, got there), and never touched an obstacle."""
+    return bool(
+        result.ok
+        and s.final_error < spec.success_tolerance
+        and (s.success or s.swingup_time is None)
+        and (clearance is None or clearance >= 0.0)
+    )
 
 
 def run_online_study(
