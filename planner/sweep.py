@@ -101,6 +101,13 @@ class SweepSpec(_Strict):
         None, gt=0, description="wall time of each point's plan (solver.time_budget) [s]"
     )
     trajectories: bool = Field(False, description="write each point's trajectory CSV [-]")
+    verify: bool = Field(
+        False,
+        description=(
+            "track each solved point's plan in closed loop: the problem's verify controllers in its "
+            "verify cases; each controller's successes and runs, and its nominal final error, in the row [-]"
+        ),
+    )
 
     @field_validator("grid")
     @classmethod
@@ -211,6 +218,7 @@ class Sweep:
             "urdf_gravity": self.urdf_gravity,
             "time_budget": time_budget if time_budget is not None else self.spec.time_budget,
             "trajectory": self.spec.trajectories,
+            "verify": self.spec.verify,
             "seed": self.seed,
         }
 
@@ -398,6 +406,8 @@ def run_point(job: dict) -> dict:
 
             result = plan(problem)
             row.update(_figures(result.summary()))
+            if job.get("verify") and result.solved:
+                row.update(_closed_loop(problem, result))
             if job["trajectory"] and result.trajectory is not None:
                 csv = Path(scratch) / "trajectory.csv"
                 traj = result.trajectory
@@ -429,6 +439,24 @@ def _figures(summary: dict) -> dict:
         out["check_ok"] = bool(check.get("ok"))
         for item in check.get("items", []):
             out[f"check_{item['name'].replace(' ', '_')}"] = item["figure"]
+    return out
+
+
+def _closed_loop(problem: Problem, result) -> dict:
+    """The verify columns of a solved point: per controller of ``verify.controllers``, its
+    successes and runs over ``verify.cases`` and its nominal run's final error."""
+    from .closed_loop import run_study
+    from .robustness import initial_state
+
+    reference = result.trajectory
+    study = run_study(problem, result.robot, reference, x0=initial_state(result.task, reference))
+    out: dict[str, Any] = {}
+    for name in dict.fromkeys(r.controller for r in study.runs):
+        ok, total = study.successes(name)
+        out[f"verify_{name}_successes"], out[f"verify_{name}_runs"] = ok, total
+        nominal = [r for r in study.runs if r.controller == name and r.case == "nominal"]
+        if nominal:
+            out[f"verify_{name}_nominal_final_error"] = float(nominal[0].scores.final_error)
     return out
 
 

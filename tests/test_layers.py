@@ -44,7 +44,7 @@ UPSTREAM: dict[str, set[str]] = {
     | {"problem", "robot", "trajectory", "control", "sim", "metrics", "methods", "checking", "tasks"},
     "robustness": BASE | {"problem", "tasks", "planning", "closed_loop"},
     "executors": BASE | {"planning"},
-    "sweep": BASE | {"problem", "robots", "tasks", "planning"},
+    "sweep": BASE | {"problem", "robots", "tasks", "planning", "closed_loop", "robustness"},
     "plot": BASE,
     "viewer": BASE | {"problem", "robot", "robots", "trajectory", "_mcap"},
     "output": BASE | {"plot", "trajectory", "problem", "viewer", "_mcap"},

@@ -437,3 +437,28 @@ def test_planner_verify_runs_its_cases_on_dask(tmp_path, capsys):
     assert [{k: v for k, v in r.items() if k not in drop} for r in there] == [
         {k: v for k, v in r.items() if k not in drop} for r in here
     ]
+
+
+def test_a_sweep_can_track_each_plan_in_closed_loop(tmp_path):
+    """`verify: true`: each solved point's plan is tracked by the problem's verify controllers in
+    its verify cases (here seed 003's arm from tests/test_cli_closed_loop.py, TVLQR, nominal and 5
+    delays: the plan is tracked as planned, at the full torque limit), and the row has TVLQR's
+    successes out of 6 runs and its nominal final error: the nominal run ends within the 1e-2 success tolerance and
+    at least it succeeds. Without `verify` the row has no such column."""
+    from test_cli_closed_loop import TINY
+
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))  # seed 003's arm, rest to rest
+    fixed = {"verify.controllers": ["tvlqr"], "verify.cases": ["nominal", "delays"]}
+    design = {"grid": {"robot.joints.joint1.effort_limit": [5.0]}, "verify": True, "fixed": fixed}
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"name": "tracked", "problem": "tiny.yaml", **design}))
+    with open_executor("serial") as ex:
+        (row,) = run_sweep(Sweep.from_yaml(path), tmp_path / "v", ex).rows
+    assert row["status"] == "solved", row["error"]
+    assert row["verify_tvlqr_runs"] == 6 and 0 <= row["verify_tvlqr_successes"] <= 6
+    assert row["verify_tvlqr_successes"] >= 1 and row["verify_tvlqr_nominal_final_error"] < 1e-2
+    (tmp_path / "p").mkdir()
+    plain = sweep_file(tmp_path / "p", grid(robot__joints__joint2__effort_limit=[8.0]))
+    with open_executor("serial") as ex:
+        (row,) = run_sweep(Sweep.from_yaml(plain), tmp_path / "p" / "out", ex).rows
+    assert not any(k.startswith("verify_") for k in row)
