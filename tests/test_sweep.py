@@ -443,8 +443,8 @@ def test_a_sweep_can_track_each_plan_in_closed_loop(tmp_path):
     """`verify: true`: each solved point's plan is tracked by the problem's verify controllers in
     its verify cases (here seed 003's arm from tests/test_cli_closed_loop.py, TVLQR, nominal and 5
     delays: the plan is tracked as planned, at the full torque limit), and the row has TVLQR's
-    successes out of 6 runs and its nominal final error: the nominal run ends within the 1e-2 success tolerance and
-    at least it succeeds. Without `verify` the row has no such column."""
+    successes out of 6 runs and its nominal final error: the nominal run ends within the 1e-2
+    success tolerance and at least it succeeds. Without `verify` the row has no such column."""
     from test_cli_closed_loop import TINY
 
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))  # seed 003's arm, rest to rest
