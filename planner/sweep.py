@@ -100,7 +100,9 @@ class SweepSpec(_Strict):
     time_budget: Number | None = Field(
         None, gt=0, description="wall time of each point's plan (solver.time_budget) [s]"
     )
-    trajectories: bool = Field(False, description="write each point's trajectory CSV [-]")
+    trajectories: bool = Field(
+        False, description="write each point's trajectory: trajectories/point_<index>.csv and .mcap [-]"
+    )
     verify: bool = Field(
         False,
         description=(
@@ -409,10 +411,12 @@ def run_point(job: dict) -> dict:
             if job.get("verify") and result.solved:
                 row.update(_closed_loop(problem, result))
             if job["trajectory"] and result.trajectory is not None:
-                csv = Path(scratch) / "trajectory.csv"
+                csv, mcap = Path(scratch) / "trajectory.csv", Path(scratch) / "trajectory.mcap"
                 traj = result.trajectory
-                traj.to_csv(csv, traj.uniform_times(problem.outputs.sample_period))
-                row["_trajectory_csv"] = csv.read_text()
+                times = traj.uniform_times(problem.outputs.sample_period)
+                traj.to_csv(csv, times)
+                traj.to_mcap(mcap, times, {"point": {k: str(v) for k, v in job["values"].items()}})
+                row["_trajectory_csv"], row["_trajectory_mcap"] = csv.read_text(), mcap.read_bytes()
         row["error"] = None
     except Exception as exc:  # recorded, not raised: one point's failure ends no sweep
         row["status"] = "error"
@@ -557,9 +561,11 @@ def run_sweep(
                 point = pending.pop(future)
                 row = _row_of(future, point, sweep)
                 row.update(run=run, finished=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
-                csv = row.pop("_trajectory_csv", None)
+                csv, mcap = row.pop("_trajectory_csv", None), row.pop("_trajectory_mcap", None)
                 if csv is not None:
                     write_atomic(out / "trajectories" / f"point_{point.index:05d}.csv", csv)
+                if mcap is not None:
+                    write_atomic(out / "trajectories" / f"point_{point.index:05d}.mcap", mcap)
                 rows[point.index] = row
                 report.ran.append(point.index)
                 finished.append(row)

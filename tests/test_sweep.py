@@ -20,6 +20,7 @@ from planner.executors import open_executor
 from planner.robot import Robot
 from planner.robots import urdf_path
 from planner.sweep import Sweep, read_rows, run_sweep, scaled_urdf, write_rows
+from planner.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -229,9 +230,10 @@ def test_planner_sweep_writes_rows_plots_and_trajectories_and_resumes(tmp_path, 
     """``planner sweep`` (serial) of 2 points of the cheap problem: exit 0, one plain progress line
     per point on stderr (not a terminal), the data set has one row per point with its values
     (exact), status solved, T* in [1, 8] s, passive residual < 1e-6 N m, the check's figures,
-    times, worker and run; a T* plot per field and a trajectory CSV per point (its last time =
-    T* to 1e-9 s). Damaged: running again without --resume exits 2 (the data set exists);
-    with --resume it plans nothing and the rows are unchanged."""
+    times, worker and run; a T* plot per field and a trajectory CSV and MCAP per point (its last
+    time = T* to 1e-9 s; the MCAP's positions the CSV's, 1e-12). Damaged: running again without
+    --resume exits 2 (the data set exists); with --resume it plans nothing and the rows are
+    unchanged."""
     path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 10]), trajectories=True)
     out = tmp_path / "out"
     code = main(["sweep", str(path), "--executor", "serial", "--out", str(out)])
@@ -249,6 +251,8 @@ def test_planner_sweep_writes_rows_plots_and_trajectories_and_resumes(tmp_path, 
         assert row["worker"].endswith(f":{os.getpid()}") and row["error"] is None
         csv = np.loadtxt(out / "trajectories" / f"point_{row['index']:05d}.csv", delimiter=",", skiprows=1)
         assert csv[-1, 0] == pytest.approx(row["final_time"], abs=1e-9)
+        mcap = Trajectory.from_mcap(out / "trajectories" / f"point_{row['index']:05d}.mcap")
+        np.testing.assert_allclose(mcap.q(mcap.knots), csv[:, 1:3], rtol=0, atol=1e-12)  # the same samples
     assert (out / "final_time_vs_robot.joints.joint2.effort_limit.png").stat().st_size > 1000
     assert "2/2 points: 2 solved" in captured.out
     code = main(["sweep", str(path), "--executor", "serial", "--out", str(out)])
