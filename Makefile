@@ -78,6 +78,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/seed001.py
 	$(PY) benchmarks/flexible.py
 	$(PY) benchmarks/viewer.py
+	$(PY) benchmarks/sweep.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check planner tests benchmarks

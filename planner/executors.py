@@ -136,7 +136,7 @@ def _dask(scheduler: str | None, workers: int | None) -> Iterator[Backend]:
         if scheduler is not None:
             try:
                 client = stack.enter_context(distributed.Client(scheduler, timeout="10s"))
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError(f"scheduler {scheduler}: cannot connect ({exc})") from None
             n = max(1, sum(client.nthreads().values()))
         else:

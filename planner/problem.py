@@ -1148,7 +1148,7 @@ class MonteCarloBody(StrictModel):
     uniformly in 0 ... ``delay`` samples; its measurement noise has a seed of its own."""
 
     samples: int = Field(20, ge=1, le=100000, description="number of random runs per controller [-]")
-    seed: int = Field(0, description="seed of the draws (run i's noise: seed + i) [-]")
+    seed: int = Field(0, ge=0, description="seed of the draws (run i's noise: seed + i) [-]")
     params: Number = Field(10.0, ge=0, lt=100, description="half-width of the parameter draws [%]")
     noise: MonteCarloNoiseSpec = Field(default_factory=MonteCarloNoiseSpec)
     delay: int = Field(0, ge=0, le=100, description="largest control delay drawn [control samples]")

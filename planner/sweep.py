@@ -36,7 +36,7 @@ import time
 import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,7 +46,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ._atomic import write_atomic
-from .errors import InputError, ProblemError
+from .errors import InputError, PlannerError, ProblemError
 from .problem import Number, Problem, format_validation_error
 
 SCALE_PREFIX = "robot.scale."
@@ -68,7 +68,7 @@ class RandomDesign(_Strict):
     """Points drawn uniformly and independently in a box."""
 
     samples: int = Field(ge=1, description="number of points [-]")
-    seed: int = Field(0, description="seed of the draws, recorded in every row [-]")
+    seed: int = Field(0, ge=0, description="seed of the draws, recorded in every row [-]")
     fields: dict[str, tuple[Number, Number]] = Field(
         description="field path -> [low, high] of its uniform draws (in the field's unit)"
     )
@@ -552,7 +552,14 @@ def run_sweep(
     try:
         while True:
             for point in itertools.islice(queue, window - len(pending)):
-                pending[executor.submit(run_point, sweep.job(point, time_budget))] = point
+                try:
+                    pending[executor.submit(run_point, sweep.job(point, time_budget))] = point
+                except BrokenExecutor as exc:  # a local pool whose worker died takes no more tasks
+                    write_rows(data, list(rows.values()), sweep.fields)
+                    raise PlannerError(
+                        f"sweep {sweep.name}: the executor broke ({type(exc).__name__}: a worker process "
+                        f"died); {len(rows)} points are in {data}: run again with --resume"
+                    ) from None
             if not pending:
                 break
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)

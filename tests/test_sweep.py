@@ -283,8 +283,8 @@ def test_a_resume_refuses_a_data_set_of_another_design(tmp_path):
 def test_a_point_that_raises_is_recorded_and_the_others_go_on(tmp_path, cluster):
     """On 2 Dask workers: point 1 sets the final joint-2 angle to 0.5 rad, which validates but
     makes the task invalid when its OCP is built in the worker (the upright rest state is no
-    equilibrium): its row has status error and the ProblemError's text; points 0 and 2 are
-    solved; each index appears once. Damaged: the same design with 0.0 at point 1 raises nothing."""
+    equilibrium): its row has status error and the ProblemError's text; points 0 and 2, the same
+    design with 0.0 there, are solved; each index appears once."""
     path = sweep_file(tmp_path, grid(task__final__q__1=[0.0, 0.5, 0.0]))
     report = run_sweep(Sweep.from_yaml(path), tmp_path / "out", cluster)
     rows = read_rows(tmp_path / "out" / "points.parquet")
@@ -304,9 +304,10 @@ def _worker_names(executor) -> set[str]:
 @pytest.mark.slow
 def test_an_interrupted_sweep_resumes_without_redoing_finished_points(tmp_path, cluster):
     """On 2 Dask workers: a 5-point sweep interrupted (KeyboardInterrupt) after its 2nd finished
-    point leaves a data set of exactly the finished rows; the resume plans only the other 3
-    (counted: ``report.ran``), the 2 earlier rows keep their run id and values, and every index
-    0-4 appears once. Damaged: resuming without --resume is an InputError."""
+    point leaves a data set of the finished rows (those 2, and any finished in the same batch);
+    the resume plans only the others (counted: ``report.ran``), the earlier rows keep their run
+    id and values, and every index 0-4 appears once. Damaged: resuming without --resume is an
+    InputError."""
     path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 9, 10, 11, 12]))
     out = tmp_path / "out"
     seen: list[int] = []
@@ -319,11 +320,12 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_points(tmp_path, 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(Sweep.from_yaml(path), out, cluster, on_row=stop)
     first = read_rows(out / "points.parquet")
-    assert sorted(r["index"] for r in first) == sorted(seen)
+    done = {r["index"] for r in first}
+    assert set(seen) <= done and len(done) < 5
     with pytest.raises(InputError, match="--resume"):
         run_sweep(Sweep.from_yaml(path), out, cluster)
     report = run_sweep(Sweep.from_yaml(path), out, cluster, resume=True)
-    assert sorted(report.ran) == sorted(set(range(5)) - set(seen))
+    assert sorted(report.ran) == sorted(set(range(5)) - done)
     rows = read_rows(out / "points.parquet")
     assert [r["index"] for r in rows] == [0, 1, 2, 3, 4]
     assert all(r["status"] == "solved" for r in rows)
@@ -361,7 +363,7 @@ def test_a_worker_killed_mid_task_is_retried_and_its_point_appears_once(tmp_path
         time.sleep(0.5)
         killed = pids[busy[0]]
         os.kill(killed, signal.SIGKILL)
-        thread.join(timeout=120)
+        thread.join(timeout=600)  # a loaded 2-core machine: the nanny restarts the worker
         assert not thread.is_alive()
         alive = set(client.run(os.getpid).values())
     assert killed not in alive

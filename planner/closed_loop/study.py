@@ -11,8 +11,10 @@ runs are scored by the end-point error [m] (``final_error``), see :func:`run_onl
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -21,7 +23,7 @@ import numpy as np
 from ..angles import wrap
 from ..checking.clearance import clearances
 from ..control.brake_tvlqr import BrakeTVLQR
-from ..errors import ProblemError
+from ..errors import PlannerError, ProblemError, SimulationError
 from ..metrics import Scores, scores_of
 from ..problem import Problem, VerifySpec
 from ..robot import Robot
@@ -135,7 +137,15 @@ def run_study(
         jobs = [CaseJob(problem, portable, n, c, x0, duration, x_goal, spec) for n in names for c in cases]
         futures = [executor.submit(run_case, job) for job in jobs]
         for job, future in zip(jobs, futures, strict=True):
-            result, s, converged, wall, clearance = future.result()
+            try:
+                result, s, converged, wall, clearance = future.result()
+            except PlannerError:
+                raise
+            except Exception as exc:  # a lost worker (KilledWorker), a cancelled task, a broken pool
+                raise SimulationError(
+                    f"verify: the run of {job.controller} in case {job.case.name!r} did not come back "
+                    f"({type(exc).__name__}: {' '.join(str(exc).split())})"
+                ) from None
             result.trajectory = result.trajectory.with_passive_torque(robot.passive_torque_numeric)
             runs.append(Run(job.controller, job.case.name, result, s, converged, wall, clearance))
             if bar is not None:
@@ -178,16 +188,18 @@ class CaseJob:
     spec: VerifySpec
 
 
-_WORKER: dict[tuple, object] = {}
+_WORKER = threading.local()
 
 
 def _cached(key: tuple, build):
-    """A worker's robot and controllers, built once per problem (and reference, for a law)."""
-    if key not in _WORKER:
-        while len(_WORKER) >= 8:
-            del _WORKER[next(iter(_WORKER))]
-        _WORKER[key] = build()
-    return _WORKER[key]
+    """A worker thread's robot and controllers, built once per problem (and reference and verify
+    section, for a law): a controller keeps state between calls, so threads do not share one."""
+    cache = _WORKER.__dict__.setdefault("cache", {})
+    if key not in cache:
+        while len(cache) >= 8:
+            del cache[next(iter(cache))]
+        cache[key] = build()
+    return cache[key]
 
 
 def run_case(job: CaseJob) -> tuple[SimulationResult, Scores, bool, float, float | None]:
@@ -196,17 +208,29 @@ def run_case(job: CaseJob) -> tuple[SimulationResult, Scores, bool, float, float
     from ..tasks.robot_from_problem import load_robot
 
     problem = job.problem
-    key = (problem.model_dump_json(), str(problem.path))
+    key = (problem.model_dump_json(), str(problem.path), _urdf_digest(problem))
     robot = _cached(key, lambda: load_robot(problem))
     reference = job.reference.with_passive_torque(robot.passive_torque_numeric)
     spec = job.spec
-    law = (job.controller, spec.model_dump_json(), reference.state_pp.c.tobytes())
+    polynomials = (reference.state_pp.c, reference.state_pp.x, reference.control_pp.c, reference.control_pp.x)
+    digest = hashlib.sha256(b"".join(a.tobytes() for a in (*polynomials, reference.knots))).hexdigest()
+    law = (job.controller, spec.model_dump_json(), digest)
     controller = _cached((*key, *law), lambda: make_controller(job.controller, robot, reference, spec))
     result, wall = _simulate_case(robot, controller, job.x0, job.duration, spec, job.case)
     s = scores_of(result, robot, job.x_goal)
     clearance = least_clearance(problem, robot, result)
     result.trajectory = result.trajectory.with_passive_torque(None)
     return result, s, _succeeded(result, s, clearance, spec), wall, clearance
+
+
+def _urdf_digest(problem: Problem) -> str:
+    """The content of a problem's URDF file, hashed ('' for a built-in robot): a worker that
+    lives on keeps no robot of a file that changed."""
+    name = problem.robot.name
+    if not name.endswith(".urdf"):
+        return ""
+    path = problem.resolve(name)
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
 
 
 def _succeeded(result: SimulationResult, s: Scores, clearance: float | None, spec: VerifySpec) -> bool:
