@@ -535,7 +535,8 @@ def run_sweep(
     say = log or (lambda _msg: None)
     out = Path(out)
     data = out / DATA_FILE
-    rows = _previous_rows(sweep, data, resume)
+    design = design_digest(sweep, time_budget)
+    rows = _previous_rows(sweep, data, resume, design)
     todo = [p for p in sweep.points if p.index not in rows]
     previous = [rows[p.index] for p in sweep.points if p.index in rows]
     if resume and rows:
@@ -567,7 +568,9 @@ def run_sweep(
             for future in sorted(done, key=lambda f: pending[f].index):
                 point = pending.pop(future)
                 row = _row_of(future, point, sweep)
-                row.update(run=run, finished=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
+                row.update(
+                    run=run, design=design, finished=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+                )
                 csv, mcap = row.pop("_trajectory_csv", None), row.pop("_trajectory_mcap", None)
                 if csv is not None:
                     write_atomic(out / "trajectories" / f"point_{point.index:05d}.csv", csv)
@@ -590,7 +593,19 @@ def run_sweep(
     return report
 
 
-def _previous_rows(sweep: Sweep, data: Path, resume: bool) -> dict[int, dict]:
+def design_digest(sweep: Sweep, time_budget: float | None) -> str:
+    """What the points' rows depend on besides their values: the base problem's text, its URDF,
+    the fixed fields and the time budget, hashed (16 hex digits; every row records it)."""
+    import hashlib
+    import json
+
+    budget = time_budget if time_budget is not None else sweep.spec.time_budget
+    fixed = json.dumps(sweep.spec.fixed, sort_keys=True)
+    parts = [sweep.problem_text, sweep.urdf_text or "", fixed, repr(budget)]
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:16]
+
+
+def _previous_rows(sweep: Sweep, data: Path, resume: bool, design: str) -> dict[int, dict]:
     if not data.exists():
         return {}
     if not resume:
@@ -606,6 +621,11 @@ def _previous_rows(sweep: Sweep, data: Path, resume: bool) -> dict[int, dict]:
             raise InputError(
                 f"{data}: point {point.index} was planned at other values than the sweep's "
                 f"({point.label()}): the data set is of another design; use another --out"
+            )
+        if row.get("design") not in (None, design):
+            raise InputError(
+                f"{data}: point {point.index} was planned from another base problem, fixed fields or "
+                f"time budget (design {row['design']}, now {design}); use another --out"
             )
         if row.get("status") in FINISHED:
             kept[point.index] = row

@@ -278,6 +278,31 @@ def test_a_resume_refuses_a_data_set_of_another_design(tmp_path):
     assert read_rows(out / "points.parquet") == rows
 
 
+def test_a_resume_refuses_rows_of_another_base_problem_or_fixed_fields(tmp_path):
+    """Every row records the design it was planned from (the base problem, its URDF, the fixed
+    fields, the time budget: design_digest); resuming with other fixed fields (30 intervals, now
+    40) is an InputError naming the point, and the data set is left as it was; the same sweep
+    file resumes (its digest is the rows')."""
+    from planner.sweep import design_digest
+
+    design = grid(robot__joints__joint2__effort_limit=[8, 10])
+    path = sweep_file(tmp_path, design, fixed={"transcription.intervals": 30})
+    before = design_digest(Sweep.from_yaml(path), None)
+    rows = [
+        {"index": i, "robot.joints.joint2.effort_limit": v, "status": "solved", "design": before}
+        for i, v in enumerate([8.0, 10.0])
+    ]
+    out = tmp_path / "out"
+    write_rows(out / "points.parquet", rows, ["robot.joints.joint2.effort_limit"])
+    with open_executor("serial") as ex:
+        assert run_sweep(Sweep.from_yaml(path), out, ex, resume=True).ran == []
+    changed = sweep_file(tmp_path, design, fixed={"transcription.intervals": 40})
+    assert design_digest(Sweep.from_yaml(changed), None) != before
+    with open_executor("serial") as ex, pytest.raises(InputError, match="point 0 was planned from another"):
+        run_sweep(Sweep.from_yaml(changed), out, ex, resume=True)
+    assert read_rows(out / "points.parquet") == rows
+
+
 # ---------------------------------------------------------------------------- faults on a LocalCluster
 @pytest.mark.slow
 def test_a_point_that_raises_is_recorded_and_the_others_go_on(tmp_path, cluster):
