@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -282,8 +283,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     problem = _load_problem(args.problem)
     console = _stderr_console(args.quiet)
     console.print(f"planning the reference of {problem.name} ...")
-    if args.scheduler and args.executor is None:
-        args.executor = "dask"
+    if (args.scheduler or os.environ.get("PLANNER_SCHEDULER")) and args.executor is None:
+        args.executor = "dask"  # a cluster named: the runs go there
     where = (
         nullcontext(None)
         if args.executor is None
@@ -454,7 +455,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the closed loops as tasks there (default: one after another in this process)",
     )
     p.add_argument(
-        "--scheduler", metavar="ADDR", help="a Dask scheduler, tcp://HOST:PORT (implies --executor dask)"
+        "--scheduler",
+        metavar="ADDR",
+        help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER; implies --executor dask)",
     )
     p.set_defaults(func=_cmd_verify)
 
