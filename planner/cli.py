@@ -103,6 +103,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         f"{result.status}: {problem.name}, T = {summary['final_time']:.6g} s, cost = {summary['cost']:.6g}, "
         f"passive residual {summary['max_passive_residual']:.1e} N m -> {out}"
         + "".join(f"; {note}" for note in result.robot.limit_notes)
+        + (f"; {summary['outputs_note']}" if summary.get("outputs_note") else "")
     )
     if result.solved:
         print(line)

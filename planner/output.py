@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ._atomic import write_atomic
 from ._json import json_dumps
+from .errors import PlannerError
 
 FADED = 0.4
 """The opacity of the motions drawn over the first one (the plan under its closed loop)."""
@@ -37,7 +38,9 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
     if result.solved and result.trajectory is not None:
         traj = result.trajectory
         times = traj.uniform_times(spec.sample_period)
-        scene = _scene(result.robot, problem) if spec.mcap or spec.animation else None
+        scene, why = _drawable(result.robot, problem) if spec.mcap or spec.animation else (None, None)
+        if why is not None:
+            summary["outputs_note"] = why
         if spec.csv:
             written["csv"] = traj.to_csv(directory / "trajectory.csv", times)
         if spec.mcap:
@@ -54,14 +57,17 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
             compare = [("rewinding", result.rewinding.trajectory)] if result.rewinding is not None else []
             for path in plot_trajectory(traj, result.robot, directory, compare=compare):
                 written[path.stem] = path
-        if spec.animation:
+        if spec.animation and scene is not None:
             from .viewer import Motion
 
             motions = [Motion("plan", traj)]
             if result.rewinding is not None:
                 motions.append(Motion("rewinding", result.rewinding.trajectory, FADED))
             info = [f"{problem.name}: {summary['status']}", _plan_line(summary)]
-            written["animation"] = write_animation_of(scene, problem, motions, directory, info)
+            try:
+                written["animation"] = write_animation_of(scene, problem, motions, directory, info)
+            except (PlannerError, OSError, ValueError) as exc:  # a mesh file that does not read, say
+                summary["outputs_note"] = f"animation.html not written: {type(exc).__name__}: {exc}"
     else:
         for name in TRAJECTORY_FILES:
             (directory / name).unlink(missing_ok=True)
@@ -91,11 +97,24 @@ def _scene(robot, problem):
     return robot_scene(robot, problem)
 
 
+def _drawable(robot, problem):
+    """(the robot's scene, None), or (None, why) when it cannot be drawn (a URDF visual that does
+    not parse, say): a plan is never lost to its pictures; the summary says what was left out."""
+    try:
+        return _scene(robot, problem), None
+    except (PlannerError, OSError, ValueError) as exc:
+        why = f"{type(exc).__name__}: {exc}"
+        return None, f"animation.html and the MCAP file's Foxglove scene not written: {why}"
+
+
 def _mcap_with_foxglove(traj, scene, path: Path, times, metadata) -> dict[str, Path]:
     """The MCAP file with Foxglove's topics (:mod:`planner.viewer.foxglove`), and beside it
-    ``foxglove_layout.json`` (a 3-D panel and the torque plot of the robot's actuated joints)."""
+    ``foxglove_layout.json`` (a 3-D panel and the torque plot of the robot's actuated joints);
+    without a scene, the file without them."""
     from .viewer.foxglove import foxglove_topics, write_layout
 
+    if scene is None:
+        return {"mcap": traj.to_mcap(path, times, metadata)}
     return {
         "mcap": traj.to_mcap(path, times, metadata, extra=foxglove_topics(scene, traj)),
         "foxglove_layout": write_layout(path.parent / "foxglove_layout.json", traj.actuated),

@@ -456,3 +456,24 @@ def test_the_readme_gif_is_the_demo_swing_up():
     readme = (ROOT / "README.md").read_text().splitlines()
     assert any("](docs/spong_swing_up.gif)" in line for line in readme[:12])
     assert Image.open(ROOT / "docs" / "spong_swing_up.gif").n_frames == round(2.74189 * 30) + 1
+
+
+def test_a_robot_that_cannot_be_drawn_loses_no_plan(tmp_path):
+    """A URDF visual that does not parse (a box of size "a b c") makes the scene fail with a
+    ValueError; the solve's outputs then leave out the page and the Foxglove scene and say why
+    (output._drawable), and the MCAP file is written without them (its plan reads back)."""
+    from planner.output import _drawable, _mcap_with_foxglove
+    from planner.trajectory import Trajectory as T
+
+    urdf = tmp_path / "bad.urdf"
+    urdf.write_text(URDF.replace('size="0.05 0.05 0.5"', 'size="a b c"').replace("MESH", "none.stl"))
+    robot = robots.load(str(urdf))
+    with pytest.raises(ValueError):
+        robot_scene(robot)
+    scene, why = _drawable(robot, None)
+    assert scene is None and why.startswith("animation.html and the MCAP file's Foxglove scene not written")
+    assert "ValueError" in why
+    traj = swing(robot, q1=[1.0, 0.5])
+    written = _mcap_with_foxglove(traj, None, tmp_path / "t.mcap", traj.knots, {})
+    assert list(written) == ["mcap"]
+    np.testing.assert_allclose(T.from_mcap(written["mcap"]).q(traj.knots), traj.q(traj.knots), atol=1e-12)
