@@ -144,7 +144,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
     directory = Path(directory)
     result = run.result
     traj = result.trajectory
-    scene = _scene(robot, problem)
+    scene, why = _drawable(robot, problem)
     metadata = {
         "run": {
             "controller": run.controller,
@@ -176,7 +176,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
 
     for path in plot_trajectory(traj, robot, directory):
         written[path.stem] = path
-    if problem is None or problem.outputs.animation:
+    if scene is not None and (problem is None or problem.outputs.animation):
         from .viewer import Motion
 
         motions = [Motion("closed loop", traj)]
@@ -192,6 +192,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
         "success": run.converged,
         "seed": result.seed,
         "scores": run.scores.as_dict(),
+        **({"outputs_note": why} if why is not None else {}),
     }
     written["scores"] = write_atomic(directory / "scores.json", json_dumps(summary) + "\n")
     return written
@@ -267,7 +268,9 @@ def show(
                 f"({list(robot.joint_names)})"
             )
         motions.append(Motion(label, traj, 1.0 if not motions else FADED))
-    scene = _scene(robot, problem)
+    scene, why = _drawable(robot, problem)
+    if scene is None:
+        raise InputError(f"planner show {directory}: {why}")
     written = {"animation": write_animation_of(scene, problem, motions, directory, [str(directory)])}
     if gif or mp4:
         from .viewer import write_video
