@@ -378,6 +378,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if (out / DATA_FILE).exists() and not args.resume:  # before a cluster is started
         raise InputError(f"{out / DATA_FILE} exists: pass --resume to continue that sweep, or another --out")
     console = _stderr_console(args.quiet)
+
     def say(message: str) -> None:
         console.print(message, soft_wrap=True)
 

@@ -26,9 +26,7 @@ def test_draws_are_seeded_bounded_and_centred():
     robot = robots.load("spong_acrobot")
     mc = MonteCarloBody(samples=2000, seed=7, params=10, delay=3, noise={"q": 0.01})
     cases = monte_carlo(robot, mc)
-    factors = np.array(
-        [[s.mass, s.inertia] for c in cases for s in c.perturbations.bodies.values()]
-    ).ravel()
+    factors = np.array([[s.mass, s.inertia] for c in cases for s in c.perturbations.bodies.values()]).ravel()
     assert len(cases) == 2000 and all(c.name.startswith(MONTE_CARLO) for c in cases)
     assert factors.min() >= 0.9 and factors.max() <= 1.1
     assert abs(factors.mean() - 1.0) < 4 * (0.1 / math.sqrt(3)) / math.sqrt(len(factors))

@@ -423,7 +423,9 @@ def _brake_items(brakes: Brakes, s: FileSamples, tol: Tolerances) -> list[CheckI
     worst = max(float(power[i, j]), 0.0)
     where = f"t = {s.t[i]:.6g} s, {labels[j]} = {s.brake[i, j]:.6g} N m at v = {v[i, j]:.6g} rad/s"
     peak = float(np.max(brakes.limits * np.max(np.abs(v), axis=0)))
-    where = f"{where if worst > 0 else 'dissipative'}; tolerance {tol.brake_power:g} x peak power {peak:.3g} W"
+    where = (
+        f"{where if worst > 0 else 'dissipative'}; tolerance {tol.brake_power:g} x peak power {peak:.3g} W"
+    )
     power_item = CheckItem("brake power", worst, tol.brake_power * peak, "W", where)
     return [limits, power_item]
 

@@ -78,7 +78,6 @@ class Link:
     """the parent link's body frame (None: the world)"""
 
 
-
 def _time(ns: int) -> dict[str, int]:
     if ns < 0:
         raise InputError(f"Foxglove messages: time stamps must not be negative (t = {ns * 1e-9} s)")
