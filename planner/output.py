@@ -91,17 +91,13 @@ def _plan_line(summary: dict) -> str:
     return f"T = {T:.6g} s, cost = {cost:.6g}" if cost is not None else f"T = {T:.6g} s"
 
 
-def _scene(robot, problem):
-    from .viewer import robot_scene
-
-    return robot_scene(robot, problem)
-
-
 def _drawable(robot, problem):
     """(the robot's scene, None), or (None, why) when it cannot be drawn (a URDF visual that does
     not parse, say): a plan is never lost to its pictures; the summary says what was left out."""
+    from .viewer import robot_scene
+
     try:
-        return _scene(robot, problem), None
+        return robot_scene(robot, problem), None
     except (PlannerError, OSError, ValueError) as exc:
         why = f"{type(exc).__name__}: {exc}"
         return None, f"animation.html and the MCAP file's Foxglove scene not written: {why}"

@@ -66,16 +66,22 @@ def test_success_rates_are_wilson_intervals_of_the_monte_carlo_runs_only():
     assert (lo, hi) != pytest.approx(_wilson(47, 51), abs=1e-6)
 
 
+def _tiny_with_monte_carlo(tmp_path, mc: dict) -> tuple[dict, object]:
+    """tests/test_cli_closed_loop.py's small problem, TVLQR in the nominal case and ``mc``'s
+    Monte-Carlo cases: its data and its file."""
+    data = json.loads(json.dumps(TINY))
+    data["verify"]["controllers"] = ["tvlqr"]
+    data["verify"]["cases"] = ["nominal", {"monte_carlo": mc}]
+    path = tmp_path / "mc.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return data, path
+
+
 def test_verify_runs_monte_carlo_cases_and_reports_their_rate(tmp_path, capsys):
     """`planner verify` with `cases: [nominal, {monte_carlo: {samples: 6, ...}}]`: 7 runs of
     TVLQR, verify.json's monte_carlo entry counts the 6 random runs with their interval, and
     stdout has the rate line. A sample count of 0 is refused (exit 2, one line naming the field)."""
-    data = json.loads(json.dumps(TINY))
-    data["verify"]["controllers"] = ["tvlqr"]
-    mc = {"monte_carlo": {"samples": 6, "seed": 3, "params": 10, "delay": 2}}
-    data["verify"]["cases"] = ["nominal", mc]
-    path = tmp_path / "mc.yaml"
-    path.write_text(yaml.safe_dump(data))
+    data, path = _tiny_with_monte_carlo(tmp_path, {"samples": 6, "seed": 3, "params": 10, "delay": 2})
     assert main(["verify", str(path), "--out", str(tmp_path / "v"), "--quiet"]) == 0
     out = capsys.readouterr().out
     record = json.loads((tmp_path / "v" / "verify.json").read_text())
@@ -102,12 +108,7 @@ def test_verify_s_runs_through_an_executor_are_the_serial_ones(tmp_path):
     from planner.problem import Problem
     from planner.robustness import robustness
 
-    data = json.loads(json.dumps(TINY))
-    data["verify"]["controllers"] = ["tvlqr"]
-    mc = {"monte_carlo": {"samples": 3, "seed": 5, "params": 10, "delay": 1}}
-    data["verify"]["cases"] = ["nominal", mc]
-    path = tmp_path / "mc.yaml"
-    path.write_text(yaml.safe_dump(data))
+    _, path = _tiny_with_monte_carlo(tmp_path, {"samples": 3, "seed": 5, "params": 10, "delay": 1})
     problem = Problem.from_yaml(path)
     serial = robustness(problem)
     with open_executor("processes", workers=2) as executor:

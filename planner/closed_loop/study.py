@@ -150,24 +150,19 @@ def run_study(
             runs.append(Run(job.controller, job.case.name, result, s, converged, wall, clearance))
             if bar is not None:
                 bar.advance(bar.task_ids[0])
-        if bar is not None:
-            bar.stop()
-        return Study(problem, robot, reference, runs)
-    for name in names:
-        if limits is None:
-            controller = make_controller(name, robot, reference, spec)
-        else:
-            controller = BrakeTVLQR(
-                robot, reference, limits, Q=spec.tvlqr.state_weights(robot.nq), R=spec.tvlqr.R
-            )
-        for case in cases:
-            result, wall = _simulate_case(robot, controller, x0, duration, spec, case, limits)
-            s = scores_of(result, robot, x_goal)
-            clearance = least_clearance(problem, robot, result)
-            converged = _succeeded(result, s, clearance, spec)
-            runs.append(Run(name, case.name, result, s, converged, wall, clearance))
-            if bar is not None:
-                bar.advance(bar.task_ids[0])
+    else:
+        for name in names:
+            if limits is None:
+                controller = make_controller(name, robot, reference, spec)
+            else:
+                controller = BrakeTVLQR(
+                    robot, reference, limits, Q=spec.tvlqr.state_weights(robot.nq), R=spec.tvlqr.R
+                )
+            for case in cases:
+                scored = _scored_run(problem, robot, controller, x0, duration, spec, case, x_goal, limits)
+                runs.append(Run(name, case.name, *scored))
+                if bar is not None:
+                    bar.advance(bar.task_ids[0])
     if bar is not None:
         bar.stop()
     return Study(problem, robot, reference, runs)
@@ -216,10 +211,16 @@ def run_case(job: CaseJob) -> tuple[SimulationResult, Scores, bool, float, float
     digest = hashlib.sha256(b"".join(a.tobytes() for a in (*polynomials, reference.knots))).hexdigest()
     law = (job.controller, spec.model_dump_json(), digest)
     controller = _cached((*key, *law), lambda: make_controller(job.controller, robot, reference, spec))
-    result, wall = _simulate_case(robot, controller, job.x0, job.duration, spec, job.case)
-    s = scores_of(result, robot, job.x_goal)
+    scored = _scored_run(problem, robot, controller, job.x0, job.duration, spec, job.case, job.x_goal)
+    scored[0].trajectory = scored[0].trajectory.with_passive_torque(None)
+    return scored
+
+
+def _scored_run(problem, robot, controller, x0, duration, spec, case, x_goal, brakes=None):
+    """One run simulated and scored: (result, scores, success, wall time, least clearance)."""
+    result, wall = _simulate_case(robot, controller, x0, duration, spec, case, brakes)
+    s = scores_of(result, robot, x_goal)
     clearance = least_clearance(problem, robot, result)
-    result.trajectory = result.trajectory.with_passive_torque(None)
     return result, s, _succeeded(result, s, clearance, spec), wall, clearance
 
 

@@ -105,12 +105,15 @@ def link_capsules(
     robot: Robot,
     default_radius: float,
     links: Mapping[str, LinkGeometry] | None = None,
+    bare: list[str] | None = None,
 ) -> tuple[list[Capsule], list[str]]:
     """The capsules of the robot's moving links, and notes (what was not read and why).
+    ``bare``: a list that receives the names of the links with no geometry at all (no child joint
+    or frame, no ``<collision>``, no segment), which then get no capsule instead of raising.
 
     Raises:
-        RobotError: ``links`` names a link the robot does not have, or a moving link with no
-            child joint or frame and no geometry (naming it and what to give).
+        RobotError: ``links`` names a link the robot does not have, or (without ``bare``) a
+            moving link with no child joint or frame and no geometry (naming it and what to give).
     """
     links = dict(links or {})
     model = robot.model
@@ -156,6 +159,9 @@ def link_capsules(
             and _owner(model, k, primary) == fid
         ]
         ends = [k for k in ends if np.linalg.norm(_origin_in(model, fid, k)) > 1e-12]
+        if not ends and bare is not None:
+            bare.append(name)
+            continue
         if not ends:
             raise RobotError(
                 f"link '{name}' has no child joint or frame and no <collision> cylinder, capsule, "

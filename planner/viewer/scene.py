@@ -161,8 +161,12 @@ class RobotScene:
         points = [self.segment_ends(q).reshape(-1, 3)]
         if self.visuals:
             points.append(self.visual_poses(q)[0, :, :3, 3])
-        pts = np.vstack(points) if points else np.zeros((1, 3))
-        return max(0.1, float(np.max(np.linalg.norm(pts, axis=1), initial=0.0)))
+        return _farthest(np.vstack(points))
+
+
+def _farthest(points: np.ndarray) -> float:
+    """The largest distance [m] of the points (..., 3) from the origin, at least 0.1 m."""
+    return max(0.1, float(np.max(np.linalg.norm(np.reshape(points, (-1, 3)), axis=1), initial=0.0)))
 
 
 def quaternion_xyzw(R: np.ndarray) -> tuple[float, float, float, float]:
@@ -340,9 +344,7 @@ def robot_scene(
     bare = _drop_bare_links(robot, links)
     if r is None:
         probe, _ = link_capsules(robot, 1.0, links)
-        pts = capsule_points_numeric(robot, probe, pin.neutral(robot.model))
-        reach = max(0.1, float(np.max(np.linalg.norm(pts.reshape(-1, 3), axis=1), initial=0.0)))
-        r = 0.03 * reach
+        r = 0.03 * _farthest(capsule_points_numeric(robot, probe, pin.neutral(robot.model)))
     every, capsule_notes = link_capsules(robot, r, links)  # every moving link's, visuals or not
     capsules = [c for c in every if c.link not in visuals]
     meshed = {v.link for vs in visuals.values() for v in vs if v.kind == "mesh"}
@@ -357,34 +359,28 @@ def robot_scene(
 
 
 def _drop_bare_links(robot: Robot, links: dict) -> list[str]:
-    """Give the links that :func:`link_capsules` refuses (no visual, no collision element, no
+    """Give the links that :func:`link_capsules` finds bare (no visual, no collision element, no
     child joint or frame: an end link with no ``tip``) the segment from their origin to twice
     their centre of mass, with a note; a link with its mass at its origin (a carriage, a wheel)
     is drawn as a ball there, and a massless one is not drawn."""
-    from ..errors import RobotError
-    from ..robots.collision import LinkGeometry, moving_links
+    from ..robots.collision import LinkGeometry
 
     model = robot.model
     body = {f.name: f for f in model.frames if f.type == pin.FrameType.BODY}
+    bare: list[str] = []
+    link_capsules(robot, 1.0, links, bare=bare)
     notes = []
-    for _ in range(len(moving_links(robot)) + 1):
-        try:
-            link_capsules(robot, 1.0, links)
-            return notes
-        except RobotError as exc:
-            name = str(exc).split("'")[1] if "'" in str(exc) else None
-            if name not in body or name in links:
-                raise
-            frame = body[name]
-            inertia = model.inertias[frame.parentJoint]
-            com = frame.placement.inverse().act(inertia.lever)
-            if np.linalg.norm(com) > 1e-9:
-                links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], list(2.0 * com)])
-                notes.append(f"link '{name}': no geometry; drawn from its joint to twice its centre of mass")
-            elif inertia.mass > 0:
-                links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-                notes.append(f"link '{name}': no geometry and its mass at its origin; drawn as a ball there")
-            else:
-                links[name] = LinkGeometry(collide=False)
-                notes.append(f"link '{name}': no geometry and no mass; not drawn")
+    for name in bare:
+        frame = body[name]
+        inertia = model.inertias[frame.parentJoint]
+        com = frame.placement.inverse().act(inertia.lever)
+        if np.linalg.norm(com) > 1e-9:
+            links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], list(2.0 * com)])
+            notes.append(f"link '{name}': no geometry; drawn from its joint to twice its centre of mass")
+        elif inertia.mass > 0:
+            links[name] = LinkGeometry(segment=[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+            notes.append(f"link '{name}': no geometry and its mass at its origin; drawn as a ball there")
+        else:
+            links[name] = LinkGeometry(collide=False)
+            notes.append(f"link '{name}': no geometry and no mass; not drawn")
     return notes
