@@ -82,6 +82,24 @@ def _override(problem, field: str, value) -> None:
         raise ProblemError(f"{problem.path or 'problem'}: --{name}: {message}, got {value!r}") from None
 
 
+def _executor_of(args: argparse.Namespace, console):
+    """The executor that ``--executor``/``--scheduler``/``--workers`` (or ``PLANNER_SCHEDULER``)
+    name, as a context manager; None (the command's own default) when none is named."""
+    from contextlib import nullcontext
+
+    from .executors import SCHEDULER_ENV, open_executor
+
+    if (args.scheduler or os.environ.get(SCHEDULER_ENV)) and args.executor is None:
+        args.executor = "dask"  # a cluster named: the tasks go there
+    if args.executor is None:
+        if args.workers is not None:
+            raise InputError("--workers: needs --executor (or --scheduler)")
+        return nullcontext(None)
+    return open_executor(
+        args.executor, args.scheduler, workers=args.workers, log=lambda msg: console.print(msg)
+    )
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     from .output import write_outputs
     from .planning import plan
@@ -95,7 +113,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         _override(problem, "solver.time_budget", args.time_budget)
     console = _stderr_console(args.quiet)
     live = not args.quiet and sys.stderr.isatty()
-    result = plan(problem, progress=live, log=lambda msg: console.print(msg))
+    with _executor_of(args, console) as executor:
+        result = plan(problem, progress=live, log=lambda msg: console.print(msg), executor=executor)
     out = Path(args.out) if args.out else Path("results") / problem.name
     summary = result.summary()
     write_outputs(result, out, summary)
@@ -271,27 +290,17 @@ def _monte_carlo_lines(rates: dict) -> list[str]:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from contextlib import nullcontext
-
     from rich.console import Console
 
     from ._atomic import write_atomic
     from ._json import json_dumps
     from .closed_loop.cases import success_rates
-    from .executors import open_executor
     from .robustness import robustness
 
     problem = _load_problem(args.problem)
     console = _stderr_console(args.quiet)
     console.print(f"planning the reference of {problem.name} ...")
-    if (args.scheduler or os.environ.get("PLANNER_SCHEDULER")) and args.executor is None:
-        args.executor = "dask"  # a cluster named: the runs go there
-    where = (
-        nullcontext(None)
-        if args.executor is None
-        else open_executor(args.executor, args.scheduler, log=lambda msg: console.print(msg))
-    )
-    with where as executor:
+    with _executor_of(args, console) as executor:
         study = robustness(
             problem,
             controllers=args.controllers,
@@ -411,6 +420,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0 if complete and counts["error"] == 0 and counts["lost"] == 0 else 1
 
 
+def _executor_options(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--executor", choices=["dask", "processes", "serial"], help=what)
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER; implies --executor dask)",
+    )
+    p.add_argument("--workers", type=int, help="local workers of --executor (default: the usable cores, at most 8)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="planner", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -439,6 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="wall time of the whole plan [s]: the best result within it, reported as such (solver.time_budget)",
     )
+    _executor_options(p, "solve the search's starts as tasks there (default: a local process pool)")
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("validate", help="check a problem file (schema, robot, joints, frames)")
@@ -451,16 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cases", nargs="*", help="override verify.cases")
     p.add_argument("--out", help="write verify.json and the nominal closed-loop CSVs here")
     p.add_argument("--quiet", action="store_true", help="no progress output")
-    p.add_argument(
-        "--executor",
-        choices=["dask", "processes", "serial"],
-        help="run the closed loops as tasks there (default: one after another in this process)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDR",
-        help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER; implies --executor dask)",
-    )
+    _executor_options(p, "run the closed loops as tasks there (default: one after another in this process)")
     p.set_defaults(func=_cmd_verify)
 
     p = sub.add_parser("simulate", help="one nominal closed-loop run of a problem's plan, with outputs")

@@ -199,6 +199,28 @@ def test_the_executor_kinds_run_a_task_and_bad_ones_are_input_errors(monkeypatch
         open_executor("dask").__enter__()
 
 
+def test_a_local_cluster_serves_the_dask_dashboard_and_names_its_address(cluster, monkeypatch):
+    """The two-worker LocalCluster serves the Dask dashboard (bokeh is a dependency) on a free
+    port: its status page answers HTTP 200 and is Dask's, and the address is what
+    ``open_executor`` logs ("Dask dashboard: ..."). Damaged: without bokeh (its module hidden) no
+    address is claimed, since the scheduler would answer only health and metrics there."""
+    import importlib.util
+    import urllib.request
+
+    from planner import executors
+
+    assert cluster.dashboard and cluster.dashboard.startswith("http://")
+    with urllib.request.urlopen(cluster.dashboard, timeout=30) as page:
+        assert page.status == 200 and b"Dask" in page.read()
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None if name == "bokeh" else find_spec(name))
+    assert not executors._dashboard()
+    said: list[str] = []
+    with open_executor("dask", workers=1, log=said.append) as ex:
+        assert ex.dashboard is None
+    assert not any("dashboard" in line for line in said) and said[0].startswith("running on 1 worker")
+
+
 # ---------------------------------------------------------------------------- the data set
 def test_a_crash_while_writing_leaves_the_previous_data_set(tmp_path, monkeypatch):
     """A write of the data set that dies half-way (pyarrow raising after writing some bytes)
@@ -462,7 +484,8 @@ def test_planner_verify_runs_its_cases_on_dask(tmp_path, capsys):
     path.write_text(yaml.safe_dump(data))
     assert main(["verify", str(path), "--out", str(tmp_path / "here"), "--quiet"]) == 0
     assert main(["verify", str(path), "--out", str(tmp_path / "dask"), "--executor", "dask"]) == 0
-    assert "Dask at tcp://" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Dask at tcp://" in err and "Dask dashboard: http://" in err
     here, there = (json.loads((tmp_path / d / "verify.json").read_text())["runs"] for d in ("here", "dask"))
     drop = ("wall_time",)
     assert [{k: v for k, v in r.items() if k not in drop} for r in there] == [
@@ -493,3 +516,63 @@ def test_a_sweep_can_track_each_plan_in_closed_loop(tmp_path):
     with open_executor("serial") as ex:
         (row,) = run_sweep(Sweep.from_yaml(plain), tmp_path / "p" / "out", ex).rows
     assert not any(k.startswith("verify_") for k in row)
+
+
+# Spong's Acrobot, a random-path search of 6 starts (and its basin hops) screened 2 at a time.
+SCREENED = """\
+name: screened_acrobot
+robot:
+  name: spong_acrobot
+  joints:
+    joint2: {effort_limit: 8.0}
+task:
+  kind: swing_up
+  initial: {q: [pi, 0]}
+  final: {q: [0, 0]}
+objective: {time: 1.0, effort: 1.0e-3}
+horizon: {T: free}
+transcription: {intervals: 40}
+initial_guess:
+  type: random
+  random: {starts: 6, workers: 2}
+  screening: {intervals: 20, min_starts: 6, agree: 6, keep: 1}
+"""
+
+
+def _untimed(record):
+    """A summary without its wall-clock figures (keys ending in ``_s``)."""
+    if isinstance(record, dict):
+        return {k: _untimed(v) for k, v in record.items() if not k.endswith("_s")}
+    if isinstance(record, list):
+        return [_untimed(v) for v in record]
+    return record
+
+
+@pytest.mark.slow
+def test_planner_solve_screens_its_starts_on_dask_as_in_a_local_pool(tmp_path, capsys):
+    """`planner solve FILE --executor dask --workers 2` (a LocalCluster of 2 worker processes):
+    the search's starts and basin hops are tasks of the cluster, and the whole summary (every
+    start's and hop's status, cost and horizon, the candidates, T* and the cost) equals the run
+    on the default local pool, bit for bit, but for wall-clock times; the plan is solved. Damaged:
+    `--workers` without an executor and a scheduler nobody serves are input errors (exit 2, one
+    line)."""
+    import json
+
+    path = tmp_path / "screened.yaml"
+    path.write_text(SCREENED)
+    assert main(["solve", str(path), "--out", str(tmp_path / "pool"), "--quiet"]) == 0
+    capsys.readouterr()
+    dask = ["solve", str(path), "--out", str(tmp_path / "dask"), "--executor", "dask", "--workers", "2"]
+    assert main(dask) == 0
+    assert "2 workers (Dask at tcp://" in capsys.readouterr().err
+    pool, there = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("pool", "dask"))
+    assert there["status"] == "solved" and len(there["screening"]["starts"]) >= 6
+    assert there["screening"]["hops"], "the search hopped"
+    assert _untimed(there) == _untimed(pool)
+    assert main(["solve", str(path), "--workers", "2"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "planner: error: --workers: needs --executor (or --scheduler)"
+    ]
+    assert main(["solve", str(path), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("planner: error: scheduler tcp://127.0.0.1:9: cannot connect")
