@@ -65,6 +65,16 @@ class Backend(Executor):
     def submit(self, fn, /, *args, **kwargs) -> Future:
         return self.inner.submit(fn, *args, **kwargs)
 
+    def workers_now(self) -> int:
+        """The workers' threads at this moment: a Dask cluster's may grow or shrink while a study
+        runs (a worker joins, an adaptive cluster scales); the other kinds keep theirs."""
+        if self.client is None:
+            return self.workers
+        try:
+            return max(1, sum(self.client.nthreads().values()))
+        except (OSError, TimeoutError):  # the scheduler unreachable for now: what it had
+            return self.workers
+
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         if self.kind == "dask":  # ClientExecutor.shutdown(wait) cancels what is not done unless wait
             self.inner.shutdown(wait=wait and not cancel_futures)

@@ -526,7 +526,8 @@ def run_sweep(
     design's (a ``lost`` row is planned again); without it an existing data set is an error.
     ``on_row(row)`` is called after each finished point is written; ``progress``: an object with
     ``start(total, done, failed, fields)`` and ``update(row, running)`` (:class:`Progress`);
-    ``in_flight``: tasks submitted ahead (default: twice the executor's ``workers``).
+    ``in_flight``: tasks submitted ahead (default: twice the executor's workers, counted again
+    before each batch, so a cluster that grows mid-sweep is kept busy).
 
     Raises:
         InputError: an existing data set without ``resume``, or one of another design.
@@ -543,8 +544,7 @@ def run_sweep(
         say(f"resuming {data}: {len(previous)} finished, {len(todo)} to plan")
     run = uuid.uuid4().hex[:12]
     report = SweepReport(sweep, [], data=data)
-    workers = int(getattr(executor, "workers", 1))
-    window = max(1, in_flight or 2 * workers)
+    workers = _workers_now(executor)
     if progress is not None:
         failed = sum(r["status"] != "solved" for r in previous)
         progress.start(len(sweep.points), len(previous), failed, sweep.fields)
@@ -552,6 +552,8 @@ def run_sweep(
     queue = iter(todo)
     try:
         while True:
+            workers = _workers_now(executor)  # a cluster that grows gets more tasks in flight
+            window = max(1, in_flight or 2 * workers)
             for point in itertools.islice(queue, window - len(pending)):
                 try:
                     pending[executor.submit(run_point, sweep.job(point, time_budget))] = point
@@ -591,6 +593,13 @@ def run_sweep(
     report.rows = sorted((rows[p.index] for p in sweep.points if p.index in rows), key=lambda r: r["index"])
     report.wall_time_s = time.perf_counter() - started
     return report
+
+
+def _workers_now(executor: Executor) -> int:
+    """How many tasks the executor runs at once now (:meth:`planner.executors.Backend.workers_now`;
+    1 for a plain executor)."""
+    now = getattr(executor, "workers_now", None)
+    return int(now() if now is not None else getattr(executor, "workers", 1))
 
 
 def design_digest(sweep: Sweep, time_budget: float | None) -> str:

@@ -8,6 +8,7 @@ import os
 import signal
 import threading
 import time
+from concurrent.futures import Executor
 from pathlib import Path
 
 import numpy as np
@@ -213,7 +214,9 @@ def test_a_local_cluster_serves_the_dask_dashboard_and_names_its_address(cluster
     with urllib.request.urlopen(cluster.dashboard, timeout=30) as page:
         assert page.status == 200 and b"Dask" in page.read()
     find_spec = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None if name == "bokeh" else find_spec(name))
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name: None if name == "bokeh" else find_spec(name)
+    )
     assert not executors._dashboard()
     said: list[str] = []
     with open_executor("dask", workers=1, log=said.append) as ex:
@@ -419,6 +422,54 @@ def test_a_worker_killed_mid_task_is_retried_and_its_point_appears_once(tmp_path
     assert all(r["status"] == "solved" for r in rows), [(r["status"], r["error"]) for r in rows]
     assert all(not r["worker"].endswith(f":{killed}") for r in rows)
     assert sorted(result["report"].ran) == [0, 1, 2, 3]
+
+
+class _InFlight(Executor):
+    """A real executor, counted: the most tasks submitted and not yet done at any moment."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.running, self.most = inner, 0, []
+        self.lock = threading.Lock()
+
+    def workers_now(self) -> int:
+        return self.inner.workers_now()
+
+    def submit(self, fn, /, *args, **kwargs):
+        with self.lock:
+            self.running += 1
+            self.most.append(self.running)
+        future = self.inner.submit(fn, *args, **kwargs)
+        future.add_done_callback(lambda _f: self._done())
+        return future
+
+    def _done(self) -> None:
+        with self.lock:
+            self.running -= 1
+
+
+@pytest.mark.slow
+def test_a_cluster_that_grows_mid_sweep_gets_more_tasks_in_flight(tmp_path):
+    """On a LocalCluster of 1 worker, a 6-point sweep keeps 2 tasks in flight (twice the
+    workers); when the cluster is scaled to 2 workers after the first finished point, the sweep
+    counts them again before its next batch and keeps up to 4 in flight, so both run. Damaged:
+    before the scaling no more than 2 were ever in flight."""
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 9, 10, 11, 12, 13]))
+    with open_executor("dask", workers=1) as ex:
+        counted = _InFlight(ex)
+        assert ex.workers_now() == 1
+        before: list[int] = []
+
+        def grow(row):
+            if not before:
+                before.extend(counted.most)
+                ex.client.cluster.scale(2)
+                ex.client.wait_for_workers(2, timeout=120)
+
+        report = run_sweep(Sweep.from_yaml(path), tmp_path / "out", counted, on_row=grow)
+        assert ex.workers_now() == 2
+    assert max(before) == 2
+    assert max(counted.most[len(before) :]) >= 3
+    assert sorted(report.ran) == list(range(6)) and len({r["worker"] for r in report.rows}) == 2
 
 
 # ---------------------------------------------------------------------------- the shipped sweep
