@@ -388,6 +388,51 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_points(tmp_path, 
 
 
 @pytest.mark.slow
+def test_a_sweep_process_killed_mid_run_resumes_from_its_data_set(tmp_path, capsys):
+    """`planner sweep` as its own process (serial executor) is killed by SIGKILL (no handler, no
+    cleanup: a crash) once its data set holds 2 finished rows; the data set it leaves is complete
+    Parquet with only finished rows (2 to 4: one more may land before the signal); `planner
+    sweep --resume` plans only the missing points and every index 0-5 appears once, the earlier
+    rows unchanged. Damaged: a data set cut short (the first half of its bytes, as a crash in the
+    middle of a non-atomic write would leave it) is refused on --resume with an input error."""
+    import subprocess
+    import sys
+
+    path = sweep_file(tmp_path, grid(robot__joints__joint2__effort_limit=[8, 9, 10, 11, 12, 13]))
+    out = tmp_path / "out"
+    data = out / "points.parquet"
+    planner = Path(sys.executable).with_name("planner")
+    command = [str(planner), "sweep", str(path), "--executor", "serial", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+    )
+    deadline = time.monotonic() + 300
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if data.exists() and len(read_rows(data)) >= 2:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.stderr.read().decode()
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    first = read_rows(data)
+    assert 2 <= len(first) < 6 and all(r["status"] == "solved" for r in first)
+    assert main(["sweep", str(path), "--executor", "serial", "--out", str(out), "--resume", "--quiet"]) == 0
+    assert f"planned {6 - len(first)} in" in capsys.readouterr().out
+    rows = read_rows(data)
+    assert [r["index"] for r in rows] == list(range(6))
+    assert [r for r in rows if r["index"] in {f["index"] for f in first}] == first
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "points.parquet").write_bytes(data.read_bytes()[: data.stat().st_size // 2])
+    resume = ["sweep", str(path), "--executor", "serial", "--out", str(cut), "--resume", "--quiet"]
+    assert main(resume) == 2
+    assert "points.parquet" in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_a_worker_killed_mid_task_is_retried_and_its_point_appears_once(tmp_path):
     """On a fresh LocalCluster of 2 worker processes: while the sweep of 4 points runs, the worker
     process running a point is killed (SIGKILL, by its pid from ``client.run(os.getpid)``) 0.5 s
