@@ -10,6 +10,7 @@ from .closed_loop import (
     GOAL_CONTROLLERS,
     ONLINE_CONTROLLERS,
     Study,
+    check_tracking,
     run_goal_study,
     run_online_study,
     run_study,
@@ -48,8 +49,7 @@ def robustness(
         return run_goal_study(
             problem, robot, task.x0_guess.copy(), task.xT_guess.copy(), controllers=names, case_sets=case_sets
         )
-    if "tvlqr" in names:
-        problem.verify.tvlqr.state_weights(robot.nq)  # a wrong Q fails here, not after the plan
+    check_tracking(problem, robot, names)  # a wrong Q fails here, not after the plan
     planned = plan_reference(problem, robot)
     if not planned.solved:
         raise PlanningError(f"verify: the reference could not be planned ({planned.reason})")

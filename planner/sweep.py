@@ -225,6 +225,7 @@ class Sweep:
         }
 
     def _check_points(self) -> None:
+        from .closed_loop import check_tracking
         from .tasks import load_robot
 
         with tempfile.TemporaryDirectory(prefix="planner-sweep-") as scratch:
@@ -232,7 +233,9 @@ class Sweep:
                 where = f"{self.path}: point {point.index} ({point.label()})"
                 try:
                     problem = point_problem(self.job(point), Path(scratch))
-                    load_robot(problem)  # joint names, joint options, the scaled URDF
+                    robot = load_robot(problem)  # joint names, joint options, the scaled URDF
+                    if self.spec.verify:  # what the closed loop would refuse after the plan
+                        check_tracking(problem, robot)
                 except InputError as exc:
                     raise ProblemError(f"{where}: {_without_file(str(exc), self.problem_path)}") from None
 

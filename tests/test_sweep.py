@@ -105,13 +105,22 @@ def test_a_grid_is_the_cartesian_product_and_a_random_design_is_seeded(tmp_path)
         (grid(robot__scale__link7__mass=[2]), ["point 0", "robot.scale", "no link 'link7'"]),
         (grid(robot__scale__link2__mass=[1, 0]), ["point 1", "robot.scale.link2.mass", "positive"]),
         (grid(robot__scale__link2__width=[1]), ["point 0", "robot.scale.link2.width", "mass or"]),
+        (
+            {**grid(horizon__max=[8]), "verify": True, "fixed": {"verify.controllers": ["geometric_phase"]}},
+            ["point 0", "verify.controllers", "studied apart"],
+        ),
+        (
+            {**grid(horizon__max=[8]), "verify": True, "fixed": {"verify.tvlqr.Q": [1.0, 1.0]}},
+            ["point 0", "verify.tvlqr.Q", "expected 4 diagonal entries"],
+        ),
     ],
 )
 def test_a_bad_field_or_value_is_a_problem_error_before_any_solve(
     tmp_path, monkeypatch, capsys, design, words
 ):
     """Each damaged sweep (unknown path, invalid value, unknown joint, a list entry that is not
-    there, a path through a scalar, an unknown link, a zero scale, an unknown scale) is a
+    there, a path through a scalar, an unknown link, a zero scale, an unknown scale; with
+    `verify: true`, a controller that tracks no plan and a TVLQR weight of the wrong size) is a
     ProblemError naming the sweep file, the point and the field; ``planner sweep`` exits 2 with
     one stderr line, and no point was planned (the plan function is never called)."""
     import planner.planning

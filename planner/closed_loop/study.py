@@ -102,6 +102,25 @@ def study_spec(problem: Problem, case_sets: list[str] | None = None) -> VerifySp
     return spec
 
 
+def check_tracking(problem: Problem, robot: Robot, controllers: list[str] | None = None) -> None:
+    """What a study of a planned reference would refuse, checked before the plan: controllers
+    that need no reference (they are studied apart) and a TVLQR state weight that does not fit
+    the robot (``controllers``: default ``verify.controllers``).
+
+    Raises:
+        ProblemError: naming the field and what was expected.
+    """
+    names = controllers or problem.verify.controllers
+    apart = [n for n in names if n in ONLINE_CONTROLLERS + GOAL_CONTROLLERS]
+    if apart:
+        raise ProblemError(
+            f"verify.controllers: {apart} need no reference and are studied apart (planner verify), "
+            f"not tracking a plan ({names})"
+        )
+    if "tvlqr" in names:
+        problem.verify.tvlqr.state_weights(robot.nq)
+
+
 def run_study(
     problem: Problem,
     robot: Robot,
@@ -120,11 +139,7 @@ def run_study(
     same order (arms with brakes run here)."""
     spec = study_spec(problem, case_sets)
     names = controllers or spec.controllers
-    if any(n in ONLINE_CONTROLLERS + GOAL_CONTROLLERS for n in names):
-        raise ProblemError(
-            f"verify.controllers: {ONLINE_CONTROLLERS + GOAL_CONTROLLERS} need no reference; study them "
-            f"apart ({names})"
-        )
+    check_tracking(problem, robot, names)
     cases = cases_for(robot, spec, reference)
     duration = spec.duration or reference.duration + 5.0
     x0 = reference.state(reference.t0)[0] if x0 is None else np.asarray(x0, dtype=float)
