@@ -13,7 +13,7 @@ from test_cli_closed_loop import TINY
 
 from planner import robots
 from planner.cli import main
-from planner.closed_loop.cases import MONTE_CARLO, monte_carlo, success_rates
+from planner.closed_loop.cases import MONTE_CARLO, monte_carlo, noise_seed, success_rates
 from planner.problem import MonteCarloBody
 
 pytestmark = pytest.mark.xdist_group("monte_carlo")
@@ -22,7 +22,8 @@ pytestmark = pytest.mark.xdist_group("monte_carlo")
 def test_draws_are_seeded_bounded_and_centred():
     """2000 draws at +-10 %: every mass and inertia factor lies in [0.9, 1.1], their mean is 1
     within 4 standard errors (sigma = 0.1 / sqrt 3), delays cover 0 ... 3 and nothing else, run i's
-    noise seed is seed + i, the same seed gives the same cases and another seed other ones."""
+    noise seed is ``noise_seed(seed, i)``, all 2000 distinct and none shared with another seed's
+    runs, the same seed gives the same cases and another seed other ones."""
     robot = robots.load("spong_acrobot")
     mc = MonteCarloBody(samples=2000, seed=7, params=10, delay=3, noise={"q": 0.01})
     cases = monte_carlo(robot, mc)
@@ -31,12 +32,16 @@ def test_draws_are_seeded_bounded_and_centred():
     assert factors.min() >= 0.9 and factors.max() <= 1.1
     assert abs(factors.mean() - 1.0) < 4 * (0.1 / math.sqrt(3)) / math.sqrt(len(factors))
     assert {c.perturbations.delay for c in cases} == {0, 1, 2, 3}
-    assert [c.seed for c in cases[:3]] == [7, 8, 9]
+    assert [c.seed for c in cases[:3]] == [noise_seed(7, i) for i in range(3)]
+    assert len({c.seed for c in cases}) == 2000
     assert cases[5].perturbations.measurement_noise.q == 0.01
     again = monte_carlo(robot, mc.model_copy(update={"samples": 3}))
     assert [c.perturbations for c in again] == [c.perturbations for c in cases[:3]]
     other = monte_carlo(robot, mc.model_copy(update={"samples": 3, "seed": 8}))
     assert [c.perturbations for c in other] != [c.perturbations for c in again]
+    # no shared noise stream between seeds (with seed + i, seed 8's run 1 was seed 7's run 2)
+    assert not {c.seed for c in other} & {c.seed for c in cases}
+    assert noise_seed(7, 1) != noise_seed(8, 0) and noise_seed(7, 0) == noise_seed(7, 0)
 
 
 class _Run:
@@ -80,7 +85,8 @@ def _tiny_with_monte_carlo(tmp_path, mc: dict) -> tuple[dict, object]:
 def test_verify_runs_monte_carlo_cases_and_reports_their_rate(tmp_path, capsys):
     """`planner verify` with `cases: [nominal, {monte_carlo: {samples: 6, ...}}]`: 7 runs of
     TVLQR, verify.json's monte_carlo entry counts the 6 random runs with their interval, and
-    stdout has the rate line. A sample count of 0 is refused (exit 2, one line naming the field)."""
+    stdout has the rate line. A sample count of 0 and two Monte-Carlo entries (whose rates would be
+    pooled) are refused (exit 2, one line naming the field)."""
     data, path = _tiny_with_monte_carlo(tmp_path, {"samples": 6, "seed": 3, "params": 10, "delay": 2})
     assert main(["verify", str(path), "--out", str(tmp_path / "v"), "--quiet"]) == 0
     out = capsys.readouterr().out
@@ -97,6 +103,12 @@ def test_verify_runs_monte_carlo_cases_and_reports_their_rate(tmp_path, capsys):
     assert main(["verify", str(path), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "verify.cases" in err and "samples" in err
+    two = [{"monte_carlo": {"samples": 2, "params": 10}}, {"monte_carlo": {"samples": 2, "params": 20}}]
+    data["verify"]["cases"] = two  # two distributions: one rate per controller would pool them
+    path.write_text(yaml.safe_dump(data))
+    assert main(["verify", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "verify.cases" in err and "at most one monte_carlo entry" in err
 
 
 def test_verify_s_runs_through_an_executor_are_the_serial_ones(tmp_path):

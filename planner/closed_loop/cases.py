@@ -198,12 +198,19 @@ CASE_SETS: dict[str, Callable[[Robot, VerifySpec, Trajectory | None], list[Case]
 """Case-set name -> its cases (a new set is one function and one line here)."""
 
 
+def noise_seed(seed: int, i: int) -> int:
+    """The noise seed of Monte-Carlo run ``i`` of ``seed``: numpy's ``SeedSequence((seed, i))``
+    hashed to 32 bits, so the runs of two seeds draw other noise (``seed + i`` made seed 1's run
+    2 seed 2's run 1)."""
+    return int(np.random.SeedSequence((seed, i)).generate_state(1)[0])
+
+
 def monte_carlo(robot: Robot, mc: MonteCarloBody) -> list[Case]:
     """``mc.samples`` random cases, drawn from ``numpy.random.default_rng(mc.seed)``: every body
     with mass gets a mass and an inertia factor, every spring a stiffness factor and every rotor an
     armature factor, each uniform in [1 - p, 1 + p] (p = ``mc.params`` %, independently); a delay
     uniform in 0 ... ``mc.delay``; uniform measurement noise of peaks ``mc.noise`` with the seed
-    ``mc.seed + i`` for run i. The same seed gives the same cases."""
+    :func:`noise_seed` ``(mc.seed, i)`` for run i. The same seed gives the same cases."""
     rng = np.random.default_rng(mc.seed)
     model, p = robot.model, robot.passive_parameters()
     bodies = [b for b in robot.joint_names if model.inertias[model.getJointId(b)].mass > 0]
@@ -225,7 +232,7 @@ def monte_carlo(robot: Robot, mc: MonteCarloBody) -> list[Case]:
         delay = int(rng.integers(0, mc.delay + 1))
         perturbations = Perturbations(bodies=scaled, joints=joints, measurement_noise=noise, delay=delay)
         name = f"{MONTE_CARLO} {i + 1}/{mc.samples} (seed {mc.seed}, +-{mc.params:g} %, delay {delay})"
-        out.append(Case(name, perturbations, seed=mc.seed + i))
+        out.append(Case(name, perturbations, seed=noise_seed(mc.seed, i)))
     return out
 
 
