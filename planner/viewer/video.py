@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._atomic import move_into_place
 from ..errors import InputError
 from .scene import RobotScene, Visual
 
@@ -571,10 +572,7 @@ def write_video(
                     writer.finish()
                 raise
             writer.finish()
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        move_into_place(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
