@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future
 from contextlib import ExitStack, contextmanager
 
-from .errors import InputError
+from .errors import InputError, PlannerError
 from .planning.parallel import default_workers, local_pool
 
 SCHEDULER_ENV = "PLANNER_SCHEDULER"
@@ -151,19 +151,39 @@ def _dask(scheduler: str | None, workers: int | None) -> Iterator[Backend]:
             n = max(1, sum(client.nthreads().values()))
         else:
             n = workers or default_workers()
-            cluster = stack.enter_context(
-                distributed.LocalCluster(
-                    n_workers=n,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",  # a free port: never another cluster's 8787
-                    silence_logs=40,  # errors only: a worker's restart is reported by the caller
+            try:
+                cluster = stack.enter_context(
+                    distributed.LocalCluster(
+                        n_workers=n,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=":0",  # a free port: never another cluster's 8787
+                        silence_logs=40,  # errors only: a worker's restart is reported by the caller
+                    )
                 )
-            )
+            except RuntimeError as exc:  # "Nanny failed to start." (the worker processes did not)
+                raise PlannerError(_unstarted(exc)) from None
             client = stack.enter_context(distributed.Client(cluster))
         served = "dashboard" in client.scheduler_info().get("services", {})
         dashboard = client.dashboard_link if served and (scheduler is not None or _dashboard()) else None
         yield Backend(client.get_executor(pure=False), "dask", n, client=client, dashboard=dashboard)
+
+
+def _unstarted(exc: RuntimeError) -> str:
+    """Why a LocalCluster's workers did not start, and what to do (Dask spawns them: each imports
+    the caller's ``__main__`` again, and a script without a main guard then starts a cluster of
+    its own in the middle of that import, which Python refuses)."""
+    import __main__
+
+    script = getattr(__main__, "__file__", None)
+    why = f"a local Dask cluster's worker processes did not start ({exc})"
+    if script is not None:
+        why += (
+            f": if {script} opens the executor at its top level, put that code under "
+            '`if __name__ == "__main__":` (Dask\'s workers import the script again), or use the '
+            "'processes' executor, whose workers are forked"
+        )
+    return why
 
 
 __all__ = ["KINDS", "SCHEDULER_ENV", "Backend", "SerialExecutor", "default_workers", "open_executor"]

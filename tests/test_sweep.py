@@ -233,6 +233,30 @@ def test_a_local_cluster_serves_the_dask_dashboard_and_names_its_address(cluster
     assert not any("dashboard" in line for line in said) and said[0].startswith("running on 1 worker")
 
 
+@pytest.mark.slow
+def test_a_script_without_a_main_guard_is_told_why_its_local_cluster_did_not_start(tmp_path):
+    """Dask spawns a LocalCluster's workers, which import the caller's script again: a plain
+    script that opens the dask executor at its top level cannot start them. It gets a
+    PlannerError naming the script, the main guard and the forked 'processes' executor (not
+    Dask's "Nanny failed to start." alone); the same code under the guard runs its task."""
+    import subprocess
+    import sys
+
+    body = 'from planner.executors import open_executor\nwith open_executor("dask", workers=1) as ex:\n'
+    plain, guarded = tmp_path / "plain.py", tmp_path / "guarded.py"
+    plain.write_text(body + '    print("ran", ex.submit(abs, -3).result())\n')
+    guarded.write_text(
+        'from planner.executors import open_executor\nif __name__ == "__main__":\n'
+        + '    with open_executor("dask", workers=1) as ex:\n        print("ran", ex.submit(abs, -3).result())\n'
+    )
+    run = subprocess.run([sys.executable, str(plain)], capture_output=True, text=True, timeout=300)
+    last = run.stderr.strip().splitlines()[-1]
+    assert run.returncode == 1 and last.startswith("planner.errors.PlannerError"), run.stderr[-2000:]
+    assert str(plain) in last and 'if __name__ == "__main__":' in last and "'processes'" in last
+    run = subprocess.run([sys.executable, str(guarded)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and run.stdout.strip() == "ran 3", run.stderr[-2000:]
+
+
 # ---------------------------------------------------------------------------- the data set
 def test_a_crash_while_writing_leaves_the_previous_data_set(tmp_path, monkeypatch):
     """A write of the data set that dies half-way (pyarrow raising after writing some bytes)
