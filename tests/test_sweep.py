@@ -242,13 +242,11 @@ def test_a_script_without_a_main_guard_is_told_why_its_local_cluster_did_not_sta
     import subprocess
     import sys
 
-    body = 'from planner.executors import open_executor\nwith open_executor("dask", workers=1) as ex:\n'
+    task = 'with open_executor("dask", workers=1) as ex:\n    print("ran", ex.submit(abs, -3).result())\n'
     plain, guarded = tmp_path / "plain.py", tmp_path / "guarded.py"
-    plain.write_text(body + '    print("ran", ex.submit(abs, -3).result())\n')
-    guarded.write_text(
-        'from planner.executors import open_executor\nif __name__ == "__main__":\n'
-        + '    with open_executor("dask", workers=1) as ex:\n        print("ran", ex.submit(abs, -3).result())\n'
-    )
+    plain.write_text("from planner.executors import open_executor\n" + task)
+    indented = "".join(f"    {line}\n" for line in task.splitlines())
+    guarded.write_text('from planner.executors import open_executor\nif __name__ == "__main__":\n' + indented)
     run = subprocess.run([sys.executable, str(plain)], capture_output=True, text=True, timeout=300)
     last = run.stderr.strip().splitlines()[-1]
     assert run.returncode == 1 and last.startswith("planner.errors.PlannerError"), run.stderr[-2000:]
