@@ -1,13 +1,17 @@
-"""Sweeps (issue 16): points per minute serially and on a LocalCluster, and the scheduling
-overhead per task.
+"""Sweeps (issue 16): points per minute serially and on a LocalCluster, the scheduling overhead
+per task, and verify's Monte-Carlo runs in this process and on a LocalCluster.
 
-Run: ``.venv/bin/python benchmarks/sweep.py [--points 8] [--workers N]``. The sweep is 8 points of
-Spong's Acrobot (30 Radau intervals from the straight line, no mesh refinement: a few seconds a
-point) over the torque limit and the second link's length. Prints a Markdown table: per executor,
+Run: ``.venv/bin/python benchmarks/sweep.py [--points 8] [--workers N] [--samples 200]``. The
+sweep is 8 points of Spong's Acrobot (30 Radau intervals from the straight line, no mesh
+refinement: a few seconds a point) over the torque limit and the second link's length. Prints a
+Markdown table: per executor,
 the wall time of the whole sweep (the cluster's start-up and its workers' imports included, as
 ``planner sweep`` pays them) and of the points alone, points per minute, and the speed-up over
 serial; then the overhead per task: the median round trip of a trivial task on the started
-cluster against the median point's plan time.
+cluster against the median point's plan time. Then ``--samples`` Monte-Carlo runs of TVLQR
+tracking the shipped Spong problem's reference (planned once, not timed), one after another in
+this process (``planner verify``'s default) and as tasks of a LocalCluster (``--executor dask``,
+its start-up included): the wall time of each, which says when the cluster pays.
 Targets (issue 16, this 2-core machine): about 2x over serial; overhead under 5 % of a median task.
 """
 
@@ -25,6 +29,8 @@ from _common import print_table
 
 from planner.executors import default_workers, open_executor
 from planner.sweep import Sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
 
 PROBLEM = """\
 name: bench_acrobot
@@ -61,6 +67,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=8)
     parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--samples", type=int, default=200, help="Monte-Carlo runs (0: none)")
     args = parser.parse_args()
     rows, results = [], {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -96,9 +103,51 @@ def main() -> int:
     trip = results["round_trip"]
     print(
         f"\nscheduling overhead: median round trip of a trivial task {trip * 1e3:.1f} ms; "
-        f"median point (serial) {median_task:.2f} s: {100 * trip / median_task:.2f} % of a task"
+        f"median point (serial) {median_task:.2f} s: {100 * trip / median_task:.2f} % of a task\n"
     )
+    if args.samples > 0:
+        monte_carlo(args.samples, args.workers)
     return 0
+
+
+def monte_carlo(samples: int, workers: int) -> None:
+    """verify's Monte-Carlo runs of the shipped Spong problem in this process and on Dask."""
+    from planner.closed_loop import run_study
+    from planner.planning import plan_reference
+    from planner.problem import Problem
+    from planner.robustness import initial_state
+    from planner.tasks import load_robot
+
+    problem = Problem.from_yaml(ROOT / "problems" / "spong_acrobot_min_time.yaml")
+    problem.verify.controllers = ["tvlqr"]
+    problem.verify.cases = [{"monte_carlo": {"samples": samples, "seed": 1, "params": 10, "delay": 2}}]
+    robot = load_robot(problem)
+    planned = plan_reference(problem, robot)
+    reference = planned.trajectory
+    x0 = initial_state(planned.task, reference)
+    rows, walls = [], {}
+    for kind in ("in process", "dask"):
+        started = time.perf_counter()
+        if kind == "dask":
+            with open_executor("dask", workers=workers) as executor:
+                study = run_study(problem, robot, reference, x0=x0, executor=executor)
+                where = executor.describe()
+        else:
+            study = run_study(problem, robot, reference, x0=x0)
+            where = "1 worker (this process)"
+        walls[kind] = time.perf_counter() - started
+        ok, total = study.successes()
+        rows.append(
+            [
+                f"{kind} ({where})",
+                f"{walls[kind]:.1f}",
+                f"{1e3 * walls[kind] / total:.0f}",
+                f"{walls['in process'] / walls[kind]:.2f}x",
+                f"{ok}/{total}",
+            ]
+        )
+    print(f"verify: {samples} Monte-Carlo runs of TVLQR on {problem.name}'s reference")
+    print_table(["where", "wall [s]", "per run [ms]", "speed-up", "succeeded"], rows)
 
 
 if __name__ == "__main__":

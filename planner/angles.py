@@ -11,8 +11,9 @@ def wrap(a):
 
 
 def wrap_angles(e: np.ndarray, nq: int, angular: np.ndarray | None = None) -> np.ndarray:
-    """e with its first nq entries (angles; or those flagged in ``angular``) wrapped into [-pi, pi)."""
+    """e with its first nq entries (angles; or those flagged in ``angular``) wrapped into [-pi, pi);
+    of a 2-D e, those entries of every row (a run's states at once)."""
     e = np.array(e, dtype=float)
     idx = np.arange(nq) if angular is None else np.flatnonzero(angular)
-    e[idx] = wrap(e[idx])
+    e[..., idx] = wrap(e[..., idx])
     return e

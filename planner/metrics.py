@@ -123,7 +123,7 @@ def scores(
     nq = robot.nq
     x_goal = np.zeros(robot.nx) if x_goal is None else np.asarray(x_goal, dtype=float)
     angular = robot.angular_states  # a prismatic joint's error is metres: never wrapped
-    errors = np.linalg.norm(np.array([wrap_angles(xi - x_goal, nq, angular) for xi in x]), axis=1)
+    errors = np.linalg.norm(wrap_angles(x - x_goal, nq, angular), axis=1)  # every row at once
     dt = np.diff(t)
     v = x[:, nq:]
     su = swingup_time(robot, t, x, frame, height)

@@ -436,3 +436,19 @@ def test_prismatic_errors_are_not_wrapped():
     compiled, python = _both(robot, lambda: LQR(robot, x_eq, K=K), x0, 5.0)
     assert compiled.ok and _gap(compiled, python) <= TOL
     assert abs(compiled.x[-1, 0] - 2.0) <= 1e-2, compiled.x[-1, :3]
+
+
+def test_a_run_s_errors_are_wrapped_at_once_as_row_by_row():
+    """Claim: ``wrap_angles`` of a 2-D array (a run's states, as the scores take them) wraps the
+    same entries of every row as the 1-D call does row by row, bit for bit, with the mask of
+    ``robot.angular_states`` (seed001_ppr: carriages in metres, an angle) and without it (the
+    first nq). Damaged: wrapping every column (the carriages too) changes 2-D results."""
+    from planner.angles import wrap, wrap_angles
+
+    robot = robots.load("seed001_ppr")
+    rng = np.random.default_rng(3)
+    e = rng.uniform(-20.0, 20.0, (4000, robot.nx))
+    for mask in (robot.angular_states, None):
+        rows = np.array([wrap_angles(row, robot.nq, mask) for row in e])
+        assert np.array_equal(wrap_angles(e, robot.nq, mask), rows)
+    assert not np.array_equal(wrap_angles(e, robot.nq, robot.angular_states), wrap(e))

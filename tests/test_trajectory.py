@@ -83,6 +83,28 @@ def test_one_time_evaluation_is_the_same_polynomial(tiny):
     assert np.abs(shifted - traj.u(traj.knots[1:-1])).max() > 1e-6
 
 
+def test_a_pickled_trajectory_is_the_same_to_the_bit_and_carries_no_caches(tiny):
+    """A trajectory travels to worker processes and back as a pickle: the copy (without its
+    robot's passive forces, as it travels) gives the same state, u, a and one-time evaluations
+    at 1001 times and every knot, bit for bit, and its pickle leaves out what the polynomials
+    give again (the velocity's derivative, the Horner caches): it is less than 0.7 x the pickle of
+    everything it holds. Damaged: a copy whose derivative was not rebuilt cannot give a."""
+    import pickle
+
+    traj = tiny[1].trajectory.with_passive_torque(None)
+    t = np.concatenate([np.linspace(traj.t0, traj.tf, 1001), traj.knots])
+    traj.states_at(t)  # the Horner caches filled, as after a closed loop
+    data = pickle.dumps(traj)
+    back = pickle.loads(data)
+    for name in ("state", "u", "a", "states_at", "us_at"):
+        assert np.array_equal(getattr(back, name)(t), getattr(traj, name)(t)), name
+    assert len(data) < 0.7 * len(pickle.dumps(traj.__dict__))
+    broken = object.__new__(Trajectory)
+    broken.__dict__.update(traj.__getstate__())
+    with pytest.raises(AttributeError):
+        broken.a(t)
+
+
 def test_verification_measures_the_passive_residual_in_newton_metres(tiny):
     """Adding delta = 0.1 rad/s^2 to the passive joint's acceleration must make the check report
     a residual of m22 delta = (m2 lc2^2 + I2) delta = 8.46e-3 N m (rnea is linear in a), to 1e-6."""
