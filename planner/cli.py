@@ -427,7 +427,9 @@ def _executor_options(p: argparse.ArgumentParser, what: str) -> None:
         metavar="ADDR",
         help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER; implies --executor dask)",
     )
-    p.add_argument("--workers", type=int, help="local workers of --executor (default: the usable cores, at most 8)")
+    p.add_argument(
+        "--workers", type=int, help="local workers of --executor (default: the usable cores, at most 8)"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:

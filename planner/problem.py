@@ -1228,16 +1228,6 @@ class VerifySpec(StrictModel):
         ["nominal", "book_3_2", "params_10", "params_20", "delays", "impulse"],
         description="named case sets, and {monte_carlo: {samples, seed, params, noise, delay}} [-]",
     )
-
-    @field_validator("cases")
-    @classmethod
-    def _one_monte_carlo(cls, value):
-        if sum(isinstance(c, MonteCarloSpec) for c in value) > 1:  # their rates would be pooled
-            raise ValueError(
-                "at most one monte_carlo entry: each controller's success rate is over one distribution "
-                "(study another one in its own run)"
-            )
-        return value
     success_tolerance: Number = Field(1e-2, gt=0, description="final |x - x_goal| for success [rad, rad/s]")
     seed: int = Field(0, description="seed of the noise [-]")
     impulse: ImpulseSpec = Field(default_factory=ImpulseSpec)
@@ -1251,6 +1241,16 @@ class VerifySpec(StrictModel):
     nmpc_ftsm: NMPCSlidingModeSpec = Field(default_factory=NMPCSlidingModeSpec)
     geometric_phase: GeometricPhaseSpec = Field(default_factory=GeometricPhaseSpec)
     partition: PartitionSpec = Field(default_factory=PartitionSpec)
+
+    @field_validator("cases")
+    @classmethod
+    def _one_monte_carlo(cls, value):
+        if sum(isinstance(c, MonteCarloSpec) for c in value) > 1:  # their rates would be pooled
+            raise ValueError(
+                "at most one monte_carlo entry: each controller's success rate is over one distribution "
+                "(study another one in its own run)"
+            )
+        return value
 
 
 class Problem(StrictModel):

@@ -547,7 +547,6 @@ def run_sweep(
         say(f"resuming {data}: {len(previous)} finished, {len(todo)} to plan")
     run = uuid.uuid4().hex[:12]
     report = SweepReport(sweep, [], data=data)
-    workers = _workers_now(executor)
     if progress is not None:
         failed = sum(r["status"] != "solved" for r in previous)
         progress.start(len(sweep.points), len(previous), failed, sweep.fields)
