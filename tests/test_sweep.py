@@ -645,19 +645,9 @@ def test_a_sweep_can_track_each_plan_in_closed_loop(tmp_path):
     assert not any(k.startswith("verify_") for k in row)
 
 
-# Spong's Acrobot, a random-path search of 6 starts (and its basin hops) screened 2 at a time.
+# Added to test_search's minimal Spong file: a random-path search of 6 starts (and its basin hops)
+# screened 2 at a time.
 SCREENED = """\
-name: screened_acrobot
-robot:
-  name: spong_acrobot
-  joints:
-    joint2: {effort_limit: 8.0}
-task:
-  kind: swing_up
-  initial: {q: [pi, 0]}
-  final: {q: [0, 0]}
-objective: {time: 1.0, effort: 1.0e-3}
-horizon: {T: free}
 transcription: {intervals: 40}
 initial_guess:
   type: random
@@ -685,8 +675,10 @@ def test_planner_solve_screens_its_starts_on_dask_as_in_a_local_pool(tmp_path, c
     line)."""
     import json
 
+    from test_search import MINIMAL
+
     path = tmp_path / "screened.yaml"
-    path.write_text(SCREENED)
+    path.write_text(MINIMAL.lstrip() + SCREENED)
     assert main(["solve", str(path), "--out", str(tmp_path / "pool"), "--quiet"]) == 0
     capsys.readouterr()
     dask = ["solve", str(path), "--out", str(tmp_path / "dask"), "--executor", "dask", "--workers", "2"]
