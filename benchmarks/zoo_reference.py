@@ -1,6 +1,7 @@
 """Brute-force reference optima of the robot zoo (issue 11, item 8): an independent multistart.
 
     nice -n 10 .venv/bin/python benchmarks/zoo_reference.py [--robots a,b] [--starts 100] [--seed 0]
+    .venv/bin/python benchmarks/zoo_reference.py --problem FILE.yaml --out OUT.json [--starts 200]
 
 Writes ``benchmarks/zoo_reference.json`` (atomically, after every robot) with the seed, the
 settings and, per robot, the reference minimum T*, its cost, the mesh it converged on, the
@@ -480,11 +481,20 @@ def main(argv=None) -> int:
     ap.add_argument("--starts", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument(
+        "--problem",
+        type=Path,
+        action="append",
+        default=[],
+        help="a minimum-time problem file outside the zoo (repeatable; its stem names it; use --out)",
+    )
     args = ap.parse_args(argv)
-    chosen = [n for n in args.robots.split(",") if n]
+    chosen = [n for n in args.robots.split(",") if n] if not args.problem else []
     for n in chosen:
         if n not in names:
             ap.error(f"unknown robot {n!r}; zoo robots are {names}")
+    paths = {p.stem: p for p in args.problem}
+    chosen += list(paths)
     data = {"seed": args.seed, "settings": SETTINGS, "robots": {}}
     if args.out.exists():
         try:
@@ -495,9 +505,9 @@ def main(argv=None) -> int:
             pass
     t0 = time.perf_counter()
     for name in chosen:
-        index = names.index(name)
+        index = names.index(name) if name in names else len(names) + list(paths).index(name)
         print(f"{name}:", flush=True)
-        case = Case(name)
+        case = Case(name, paths.get(name))
         print(f"  P={case.period:.4g}s ratio={case.ratio:.3g} T0 in [{case.T0_range[0]:.3g}, {case.T0_range[1]:.3g}]",
               flush=True)
         entry = reference(case, args.starts, args.seed, index, lambda s: print(s, flush=True))
