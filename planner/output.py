@@ -37,7 +37,7 @@ def write_outputs(result, directory: str | Path, summary: dict | None = None) ->
     written: dict[str, Path] = {}
     if result.solved and result.trajectory is not None:
         traj = result.trajectory
-        times = traj.uniform_times(spec.sample_period)
+        times = traj.uniform_times(result.sample_period)
         scene, why = _drawable(result.robot, problem) if spec.mcap or spec.animation else (None, None)
         if why is not None:
             summary["outputs_note"] = why

@@ -979,7 +979,15 @@ class OutputSpec(StrictModel):
     animation: bool = Field(
         True, description="write animation.html, the plan in 3-D (a self-contained page) [-]"
     )
-    sample_period: Number = Field(1e-3, gt=0, description="time step of the CSV and MCAP samples [s]")
+    sample_period: Number = Field(
+        1e-3,
+        gt=0,
+        description=(
+            "time step of the CSV and MCAP samples [s]; when not set, a plan whose motion the "
+            "independent check cannot resolve at 1 ms is written at 0.5, 0.25 or 0.125 ms, and the "
+            "summary says so"
+        ),
+    )
     rewinding: bool = Field(
         True, description="also write the rewinding trajectory (rewinding.csv) when computed [-]"
     )

@@ -416,7 +416,7 @@ def run_point(job: dict) -> dict:
             if job["trajectory"] and result.trajectory is not None:
                 csv, mcap = Path(scratch) / "trajectory.csv", Path(scratch) / "trajectory.mcap"
                 traj = result.trajectory
-                times = traj.uniform_times(problem.outputs.sample_period)
+                times = traj.uniform_times(result.sample_period)
                 traj.to_csv(csv, times)
                 traj.to_mcap(mcap, times, {"point": {k: str(v) for k, v in job["values"].items()}})
                 row["_trajectory_csv"], row["_trajectory_mcap"] = csv.read_text(), mcap.read_bytes()

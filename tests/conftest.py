@@ -17,6 +17,7 @@ GROUP_SECONDS = {
     "test_swing_up-book_4_4_planar_pa3": 180,
     "notebook-05_brakes_and_obstacles": 130,
     "test_brakes_planning": 100,
+    "test_check": 100,  # book 4.2's plan and the UTGR's 70 s plan at finer samples
     "test_swing_up-nmpc_planar_paa": 85,
     "test_swing_up-spong_acrobot_min_time": 80,
     "test_planar": 80,

@@ -481,3 +481,72 @@ def test_a_velocity_over_its_limit_between_samples_only_fails(tmp_path):
     assert not report["velocity limits"].ok
     assert report["velocity limits"].figure == pytest.approx(2e-5, abs=1e-6)
     assert "v_joint2" in report["velocity limits"].where
+
+
+# Book 3.3's UTGR swung up from the book's [pi, 0, pi/6] under the peaks of the book's own law
+# (38.2 / 12.1 N m), time nearly alone: a plan of 0.82 s with accelerations to 1765 rad/s^2.
+UTGR_FAST = """\
+name: utgr_fast
+robot:
+  name: book_utgr
+  joints:
+    joint2: {effort_limit: 38.2}
+    joint3: {effort_limit: 12.1}
+task:
+  kind: swing_up
+  initial: {q: [pi, 0, pi/6], v: 0}
+  final: {q: [0, 0, 0], v: 0}
+objective: {time: 1.0, effort: 1.0e-4}
+horizon: {T: free}
+"""
+
+
+@pytest.mark.slow
+def test_a_plan_too_fast_for_1_ms_samples_is_written_at_a_period_the_check_resolves(tmp_path):
+    """A violent plan (UTGR_FAST, T* 0.824 s, about 70 s to plan): at the default 1 ms samples the
+    check's spline of v gives accelerations whose passive torque errs by more than its tolerance
+    (0.0764 N m at these torques), while the plan's own polynomials hold to 1e-5 N m. The
+    pipeline checks again at half the period, where every item holds: the plan is "solved", its
+    summary says at which period and why, the CSV and MCAP are written at 0.5 ms, and `planner
+    check` of the CSV (at its own samples, with the re-simulation) exits 0. Damaged: the same plan
+    checked at 1 ms fails, on the passive residual alone; and a file that sets
+    `outputs.sample_period: 1.0e-3` itself keeps it, so the same plan is not solved."""
+    import json
+
+    from planner.output import write_outputs
+    from planner.planning.pipeline import _independent_check, outcome
+    from planner.planning.steps import Planned
+
+    path = tmp_path / "utgr_fast.yaml"
+    path.write_text(UTGR_FAST)
+    problem = planner.Problem.from_yaml(path)
+    result = planner.plan(problem)
+    assert result.solved, result.reason
+    assert result.sample_period == 5e-4 and result.verification.max_passive_residual < 1e-5  # README
+    assert result.trajectory.duration == pytest.approx(0.824, abs=5e-4)  # README
+    grid = result.trajectory.uniform_times(1e-3)
+    assert np.max(np.abs(result.trajectory.a(grid))) > 1000.0  # README: accelerations above 1000 rad/s^2
+    out = tmp_path / "out"
+    write_outputs(result, out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["check"]["sample_period"] == 5e-4
+    assert summary["check"]["sampling"].startswith("written at 0.5 ms samples: at 1 ms")
+    t = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(np.diff(t)[:-1], 5e-4, rtol=0, atol=1e-9)
+    assert main(["check", str(out / "trajectory.csv"), "--problem", str(path)]) == 0
+    coarse = planner.check(
+        result.trajectory,
+        problem,
+        robot=result.robot,
+        simulate=False,
+        times=result.trajectory.uniform_times(1e-3),
+    )
+    assert [f.name for f in coarse.failures] == ["passive residual"]
+    residual = coarse["passive residual"]
+    assert residual.figure > 0.1 and residual.tolerance == pytest.approx(0.0764, abs=5e-5)  # README
+    fixed = planner.Problem.from_text(UTGR_FAST + "outputs: {sample_period: 1.0e-3}\n", path)
+    planned = Planned(result.solution, result.trajectory, result.verification)
+    independent = _independent_check(planned, fixed, result.robot, lambda _msg: None)
+    assert "sample_period" not in independent
+    status, reason = outcome(planned, independent)
+    assert status == "failed" and reason.startswith("independent check failed: passive residual")

@@ -221,18 +221,49 @@ def _residual_refinement(problem: Problem) -> Problem | None:
     return former
 
 
+SAMPLED_ITEMS = ("passive residual", "kinematics")
+"""The check's items whose figures come from splines of the file's samples: at a sample period
+too long for the plan's motion their estimators' own error exceeds the tolerance."""
+
+FINER_SAMPLING = (2, 4, 8)
+"""Divisions of the default sample period tried when only :data:`SAMPLED_ITEMS` fail."""
+
+
 def _independent_check(planned: Planned, problem: Problem, robot: Robot, say: Log) -> dict:
     """The figures of :func:`planner.check` on the plan, as ``planner check`` computes them on the
     written CSV (the problem's sample period), without its open-loop re-simulation (six copies of
     the plant through every sample, 2-20 s a plan; ``planner check`` runs it on the CSV). A check
-    that cannot run (bad input it raises) is a failed check: ``{"ok": False, "error": ...}``."""
+    that cannot run (bad input it raises) is a failed check: ``{"ok": False, "error": ...}``.
+
+    Where only the items computed from splines of the samples fail (:data:`SAMPLED_ITEMS`) and the
+    file does not set ``outputs.sample_period``, the check runs again at half, a quarter and an
+    eighth of the period: a violent plan (the UTGR's swing-up in 0.82 s: accelerations to 1765
+    rad/s^2) is not resolved by 1 ms samples, whose spline's acceleration then errs by 0.11 N m
+    of passive torque where the plan's own polynomials hold to 3e-6. The first period at which
+    every item holds is the outputs' (``"sample_period"`` in the returned dict, and why)."""
     try:
         report = check(planned.trajectory, problem, robot=robot, simulate=False)
     except PlannerError as exc:
         say(f"independent check not run: {exc}")
         return {"ok": False, "error": str(exc), "items": [], "notes": []}
-    if not report.ok:
-        say("independent check: " + "; ".join(report.failure_lines()))
+    if report.ok:
+        return report.as_dict()
+    say("independent check: " + "; ".join(report.failure_lines()))
+    period = float(problem.outputs.sample_period)
+    if "sample_period" in problem.outputs.model_fields_set or any(
+        f.name not in SAMPLED_ITEMS for f in report.failures
+    ):
+        return report.as_dict()
+    for k in FINER_SAMPLING:
+        times = planned.trajectory.uniform_times(period / k)
+        finer = check(planned.trajectory, problem, robot=robot, simulate=False, times=times)
+        if finer.ok:
+            why = (
+                f"written at {1e3 * period / k:g} ms samples: at {1e3 * period:g} ms the check's splines "
+                f"do not resolve the motion ({'; '.join(report.failure_lines())})"
+            )
+            say(f"independent check at {1e3 * period / k:g} ms samples: every item holds; {why}")
+            return {**finer.as_dict(), "sample_period": period / k, "sampling": why}
     return report.as_dict()
 
 

@@ -51,6 +51,13 @@ class PlanResult:
     def solved(self) -> bool:
         return self.status == "solved"
 
+    @property
+    def sample_period(self) -> float:
+        """The outputs' sample period [s]: ``outputs.sample_period``, or the finer one at which the
+        independent check resolves the plan (:func:`planner.planning.pipeline._independent_check`)."""
+        finer = (self.check or {}).get("sample_period")
+        return float(finer if finer is not None else self.problem.outputs.sample_period)
+
     def summary(self) -> dict:
         """The ``summary.json`` record: status and reason, solver figures (iterations, build and
         solve times [s]), T* [s], cost, peak |u| per joint [N m], verification figures, the
