@@ -336,7 +336,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     study = robustness(problem, controllers=[args.controller], case_sets=["nominal"], progress=False)
     run = study.runs[0]
     out = Path(args.out) if args.out else Path("results") / f"{problem.name}_{args.controller}"
-    write_simulation(run, study.robot, out, problem=problem, plan=study.reference)
+    period = study.plan.sample_period if study.plan is not None else None  # as `planner solve` writes it
+    write_simulation(run, study.robot, out, problem=problem, plan=study.reference, plan_period=period)
     print(
         f"{'success' if run.converged else 'failure'}: {args.controller} on {problem.name}, final error "
         f"{run.scores.final_error:.2e}, max |u| {run.scores.max_abs_u:.3g} N m -> {out}"

@@ -129,11 +129,14 @@ def write_animation_of(
     return write_animation(Path(directory) / name, scene, motions, title=title, info=[i for i in info if i])
 
 
-def write_simulation(run, robot, directory: str | Path, problem=None, plan=None) -> dict[str, Path]:
+def write_simulation(
+    run, robot, directory: str | Path, problem=None, plan=None, plan_period: float | None = None
+) -> dict[str, Path]:
     """Write one closed-loop run (:class:`planner.closed_loop.Run`): closed_loop.csv, .mcap, the
     controller log (controller_log.csv), scores.json, plots, and animation.html (the closed loop,
-    with the ``plan`` trajectory it tracked overlaid when given, and written as plan.csv;
-    ``problem``: its obstacles, and its record in the MCAP file)."""
+    with the ``plan`` trajectory it tracked overlaid when given, and written as plan.csv at
+    ``plan_period``, default the problem's sample period; ``problem``: its obstacles, and its
+    record in the MCAP file)."""
     import csv
     import io
 
@@ -155,7 +158,7 @@ def write_simulation(run, robot, directory: str | Path, problem=None, plan=None)
         **_mcap_with_foxglove(traj, scene, directory / "closed_loop.mcap", result.t, metadata),
     }
     if plan is not None:
-        period = problem.outputs.sample_period if problem is not None else 1e-3
+        period = plan_period or (problem.outputs.sample_period if problem is not None else 1e-3)
         written["plan_csv"] = plan.to_csv(directory / "plan.csv", plan.uniform_times(period))
     rows = result.controller_log
     if rows:

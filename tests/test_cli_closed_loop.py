@@ -61,3 +61,18 @@ def test_simulate_writes_closed_loop_outputs(tmp_path, capsys):
         assert (out / name).is_file(), name
     scores = json.loads((out / "scores.json").read_text())
     assert scores["success"] and scores["scores"]["final_error"] < 1e-2
+    # plan.csv at the plan's own sample period (1 ms here: the check resolved it there), and at a
+    # finer one where `planner solve` needed it (PlanResult.sample_period)
+    import numpy as np
+
+    from planner.output import write_simulation
+    from planner.problem import Problem
+    from planner.robustness import robustness
+
+    t = np.loadtxt(out / "plan.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(np.diff(t)[:-1], 1e-3, rtol=0, atol=1e-9)
+    study = robustness(Problem.from_yaml(path), controllers=["tvlqr"], case_sets=["nominal"])
+    assert study.plan.sample_period == 1e-3
+    write_simulation(study.runs[0], study.robot, tmp_path / "fine", plan=study.reference, plan_period=5e-4)
+    t = np.loadtxt(tmp_path / "fine" / "plan.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(np.diff(t)[:-1], 5e-4, rtol=0, atol=1e-9)
