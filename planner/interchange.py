@@ -47,7 +47,6 @@ each joint's input, B u plus the brake torques (0 at a passive joint), not the p
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 from collections.abc import Sequence
@@ -58,6 +57,7 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._atomic import write_atomic
+from ._csv import numeric_columns, read_rows
 from .errors import InputError
 from .trajectory import Trajectory, selection_matrix
 
@@ -153,12 +153,7 @@ def to_realaigym(
 def _read_columns(path: Path) -> tuple[list[str], dict[str, np.ndarray]]:
     """(header, name -> column) of a CSV with a header row (a leading '#' allowed, as
     ``np.savetxt`` writes one by default); every value a finite number."""
-    if not path.is_file():
-        raise InputError(f"RealAIGym file '{path}' does not exist")
-    with path.open(newline="") as f:
-        rows = [row for row in csv.reader(f) if row]
-    if not rows:
-        raise InputError(f"RealAIGym file '{path}' is empty")
+    rows = read_rows(path, "RealAIGym file")
     header = [h.strip() for h in rows[0]]
     if header:
         header[0] = header[0].lstrip("#").strip()
@@ -170,25 +165,7 @@ def _read_columns(path: Path) -> tuple[list[str], dict[str, np.ndarray]]:
             f"{','.join(REALAIGYM_COLUMNS)} (acc1, acc2 optional)"
         )
     wanted = [c for c in REALAIGYM_COLUMNS + REALAIGYM_ACC if c in header]
-    data = np.empty((len(rows) - 1, len(wanted)))
-    for r, row in enumerate(rows[1:], start=2):
-        for c, name in enumerate(wanted):
-            i = header.index(name)
-            try:
-                value = float(row[i])
-            except (IndexError, ValueError):
-                got = row[i] if i < len(row) else "nothing"
-                raise InputError(
-                    f"RealAIGym file '{path}': row {r}, column '{name}': expected a number, got {got!r}"
-                ) from None
-            if not math.isfinite(value):
-                raise InputError(
-                    f"RealAIGym file '{path}': row {r}, column '{name}': "
-                    f"expected a finite number, got {value}"
-                )
-            data[r - 2, c] = value
-    if len(data) < 2:
-        raise InputError(f"RealAIGym file '{path}': expected at least 2 sample rows, got {len(data)}")
+    data = numeric_columns(rows, [header.index(n) for n in wanted], wanted, path, "RealAIGym file")
     return header, {name: data[:, c] for c, name in enumerate(wanted)}
 
 

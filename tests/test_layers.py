@@ -12,13 +12,14 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "planner"
-BASE = {"errors", "_atomic", "_blas", "_json", "_version", "angles", "options", "splines"}
+BASE = {"errors", "_atomic", "_blas", "_csv", "_json", "_version", "angles", "options", "splines"}
 
 UPSTREAM: dict[str, set[str]] = {
     "_version": set(),
     "errors": set(),
     "_atomic": set(),
     "_blas": set(),
+    "_csv": {"errors"},
     "_json": set(),
     "angles": set(),
     "options": set(),

@@ -19,14 +19,13 @@ own names.
 
 from __future__ import annotations
 
-import csv
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .._csv import numeric_columns, read_rows
 from ..errors import InputError
 
 
@@ -94,13 +93,8 @@ def read_samples(
             rows, or times that do not increase; the message names the file, column and row.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"trajectory file '{path}' does not exist")
     mapping = {_canonical(k, joints): v for k, v in (column_map or {}).items()}
-    with path.open(newline="") as f:
-        rows = [row for row in csv.reader(f) if row]
-    if not rows:
-        raise InputError(f"trajectory file '{path}' is empty")
+    rows = read_rows(path, "trajectory file")
     header = [h.strip() for h in rows[0]]
     col = {name: i for i, name in enumerate(header)}
     brakes = list(brakes or [])
@@ -124,25 +118,8 @@ def read_samples(
                     f"the file has {header}; map columns with --columns canonical=file_column"
                 )
         index[name] = col[file_name]
-    data = np.empty((len(rows) - 1, len(wanted)))
-    for r, row in enumerate(rows[1:], start=2):
-        for c, name in enumerate(wanted):
-            i = index[name]
-            try:
-                value = float(row[i])
-            except (IndexError, ValueError):
-                got = row[i] if i < len(row) else "nothing"
-                raise InputError(
-                    f"trajectory file '{path}': row {r}, column '{header[i]}': expected a number, got {got!r}"
-                ) from None
-            if not math.isfinite(value):
-                raise InputError(
-                    f"trajectory file '{path}': row {r}, column '{header[i]}': "
-                    f"expected a finite number, got {value}"
-                )
-            data[r - 2, c] = value
-    if len(data) < 2:
-        raise InputError(f"trajectory file '{path}': expected at least 2 sample rows, got {len(data)}")
+    columns = [index[name] for name in wanted]
+    data = numeric_columns(rows, columns, [header[i] for i in columns], path, "trajectory file")
     t = data[:, 0]
     bad = np.flatnonzero(np.diff(t) <= 0)
     if len(bad):
