@@ -2,8 +2,8 @@
 per task, and verify's Monte-Carlo runs in this process and on a LocalCluster.
 
 Run: ``.venv/bin/python benchmarks/sweep.py [--points 8] [--workers N] [--samples 200]``. The
-sweep is 8 points of Spong's Acrobot (30 Radau intervals from the straight line, no mesh
-refinement: a few seconds a point) over the torque limit and the second link's length. Prints a
+sweep is 8 points of Spong's Acrobot (30 Radau intervals from the straight line, the
+default mesh refinement: a few seconds a point) over the torque limit and the second link's length. Prints a
 Markdown table: per executor,
 the wall time of the whole sweep (the cluster's start-up and its workers' imports included, as
 ``planner sweep`` pays them) and of the points alone, points per minute, and the speed-up over
@@ -32,22 +32,8 @@ from planner.sweep import Sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
-PROBLEM = """\
-name: bench_acrobot
-robot:
-  name: spong_acrobot
-  all_joints: {damping: 0.1}
-  joints:
-    joint2: {effort_limit: 8.0}
-task:
-  kind: swing_up
-  initial: {q: [pi, 0], v: 0}
-  final: {q: [0, 0], v: 0}
-objective: {time: 1.0, effort: 1.0e-3}
-horizon: {T: free, min: 1.0, max: 8.0, guess: 3.0}
-transcription: {method: radau, degree: 3, intervals: 30}
-initial_guess: {type: linear}
-"""
+PROBLEM = (ROOT / "benchmarks" / "cheap_acrobot.yaml").read_text()
+"""The sweep's base problem (tests/test_sweep.py sweeps it too)."""
 
 
 def noop(x):

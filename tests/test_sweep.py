@@ -25,23 +25,8 @@ from planner.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# Spong's Acrobot on 30 intervals from the straight line, no mesh refinement: 1-4 s a point.
-CHEAP = """\
-name: cheap_acrobot
-robot:
-  name: spong_acrobot
-  all_joints: {damping: 0.1}
-  joints:
-    joint2: {effort_limit: 8.0}
-task:
-  kind: swing_up
-  initial: {q: [pi, 0], v: 0}
-  final: {q: [0, 0], v: 0}
-objective: {time: 1.0, effort: 1.0e-3}
-horizon: {T: free, min: 1.0, max: 8.0, guess: 3.0}
-transcription: {method: radau, degree: 3, intervals: 30}
-initial_guess: {type: linear}
-"""
+CHEAP = (ROOT / "benchmarks" / "cheap_acrobot.yaml").read_text()
+"""Spong's Acrobot on 30 intervals from the straight line, refined by the default: 1-4 s a point."""
 
 
 def sweep_file(tmp_path: Path, design: dict, **extra) -> Path:
