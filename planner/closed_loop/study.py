@@ -149,7 +149,10 @@ def run_study(
     limits = _brake_limits(problem, reference, names)
     if executor is not None and limits is None:
         portable = reference.with_passive_torque(None)
-        jobs = [CaseJob(problem, portable, n, c, x0, duration, x_goal, spec) for n in names for c in cases]
+        keys = _worker_keys(problem, portable, spec)  # once for the study, not per run
+        jobs = [
+            CaseJob(problem, portable, n, c, x0, duration, x_goal, spec, *keys) for n in names for c in cases
+        ]
         futures = [executor.submit(run_case, job) for job in jobs]
         for job, future in zip(jobs, futures, strict=True):
             try:
@@ -196,6 +199,10 @@ class CaseJob:
     duration: float
     x_goal: np.ndarray
     spec: VerifySpec
+    robot_key: tuple
+    """What the worker's robot is built from: the problem's content, its path, its URDF's digest."""
+    law_key: tuple
+    """What a controller is built from besides the robot: the verify section, the reference's digest."""
 
 
 _WORKER = threading.local()
@@ -217,15 +224,13 @@ def run_case(job: CaseJob) -> tuple[SimulationResult, Scores, bool, float, float
     robot), scores, success, wall time and least clearance."""
     from ..tasks.robot_from_problem import load_robot
 
-    problem = job.problem
-    key = (problem.model_dump_json(), str(problem.path), _urdf_digest(problem))
-    robot = _cached(key, lambda: load_robot(problem))
+    problem, spec = job.problem, job.spec
+    robot = _cached(job.robot_key, lambda: load_robot(problem))
     reference = job.reference.with_passive_torque(robot.passive_torque_numeric)
-    spec = job.spec
-    polynomials = (reference.state_pp.c, reference.state_pp.x, reference.control_pp.c, reference.control_pp.x)
-    digest = hashlib.sha256(b"".join(a.tobytes() for a in (*polynomials, reference.knots))).hexdigest()
-    law = (job.controller, spec.model_dump_json(), digest)
-    controller = _cached((*key, *law), lambda: make_controller(job.controller, robot, reference, spec))
+    law = (job.controller, *job.law_key)
+    controller = _cached(
+        (*job.robot_key, *law), lambda: make_controller(job.controller, robot, reference, spec)
+    )
     scored = _scored_run(problem, robot, controller, job.x0, job.duration, spec, job.case, job.x_goal)
     scored[0].trajectory = scored[0].trajectory.with_passive_torque(None)
     return scored
@@ -237,6 +242,18 @@ def _scored_run(problem, robot, controller, x0, duration, spec, case, x_goal, br
     s = scores_of(result, robot, x_goal)
     clearance = least_clearance(problem, robot, result)
     return result, s, _succeeded(result, s, clearance, spec), wall, clearance
+
+
+def _worker_keys(problem: Problem, reference: Trajectory, spec: VerifySpec) -> tuple[tuple, tuple]:
+    """The cache keys of a worker's robot and of its controllers (see :class:`CaseJob`): the
+    problem's content, path and URDF digest; the verify section and the reference's polynomials,
+    hashed."""
+    polynomials = (reference.state_pp.c, reference.state_pp.x, reference.control_pp.c, reference.control_pp.x)
+    digest = hashlib.sha256(b"".join(a.tobytes() for a in (*polynomials, reference.knots))).hexdigest()
+    return (problem.model_dump_json(), str(problem.path), _urdf_digest(problem)), (
+        spec.model_dump_json(),
+        digest,
+    )
 
 
 def _urdf_digest(problem: Problem) -> str:
