@@ -43,11 +43,11 @@ from typing import Any
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ._atomic import write_atomic
 from .errors import InputError, PlannerError, ProblemError
-from .problem import Number, Problem, format_validation_error
+from .problem import Number, Problem, StrictModel, format_validation_error
 
 SCALE_PREFIX = "robot.scale."
 SCALES = ("mass", "length")
@@ -60,11 +60,7 @@ Log = Callable[[str], None]
 
 
 # ---------------------------------------------------------------------------- the sweep file
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
-
-
-class RandomDesign(_Strict):
+class RandomDesign(StrictModel):
     """Points drawn uniformly and independently in a box."""
 
     samples: int = Field(ge=1, description="number of points [-]")
@@ -84,7 +80,7 @@ class RandomDesign(_Strict):
         return value
 
 
-class SweepSpec(_Strict):
+class SweepSpec(StrictModel):
     """A sweep file's content (see the module docstring)."""
 
     name: str | None = Field(None, description="the sweep's name (default: the file's stem) [-]")
