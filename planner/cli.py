@@ -429,7 +429,9 @@ def _executor_options(p: argparse.ArgumentParser, what: str) -> None:
         help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER; implies --executor dask)",
     )
     p.add_argument(
-        "--workers", type=int, help="local workers of --executor (default: the usable cores, at most 8)"
+        "--workers",
+        type=int,
+        help="local workers of --executor (default: PLANNER_WORKERS, else the usable cores, at most 8)",
     )
 
 
@@ -531,7 +533,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scheduler", metavar="ADDR", help="a Dask scheduler, tcp://HOST:PORT (or PLANNER_SCHEDULER)"
     )
-    p.add_argument("--workers", type=int, help="local workers (default: the machine's cores, at most 8)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="local workers (default: PLANNER_WORKERS, else the machine's cores, at most 8)",
+    )
     p.add_argument("--resume", action="store_true", help="continue DIR/points.parquet: skip finished points")
     p.add_argument("--out", metavar="DIR", help="output directory (default: results/sweep_<name>)")
     p.add_argument("--time-budget", type=float, metavar="S", help="wall time of each point's plan [s]")

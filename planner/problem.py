@@ -802,7 +802,18 @@ class RandomPathSpec(StrictModel):
     )
     workers: int | Literal["auto"] = Field(
         "auto",
-        description="worker processes solving the starts (auto: the usable cores, at most 8; 1: in this process) [-]",
+        description=(
+            "worker processes solving the starts (auto: $PLANNER_WORKERS, else the usable cores, at most 8; "
+            "1: in this process) [-]"
+        ),
+    )
+    batch: int = Field(
+        2,
+        ge=1,
+        description=(
+            "starts read before the agreement rule is applied, in this process as in any pool: the plan does "
+            "not depend on the number of workers [-]"
+        ),
     )
 
 

@@ -6,6 +6,14 @@ import os
 
 os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 
+# pytest-xdist runs one test per core already (Makefile: -n auto): a search's own pool of one
+# worker per core on top of it only adds processes (each rebuilding the coarse NLP) and the
+# starts it solves ahead of the agreement rule. A plan does not depend on its number of workers
+# (initial_guess.random.batch; tests/test_search.py compares a pool's screening with this
+# process's), so the suite's plans run their starts in the test's own process. The tests of the
+# pools and of Dask ask for their workers explicitly.
+os.environ.setdefault("PLANNER_WORKERS", "1")
+
 
 # Seconds of the heaviest xdist groups in CI on this 2-core machine (--durations=30 of the runs of
 # 2026-12-18 summed per group; test_obstacles and test_brakes_planning after their changes

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.errors import ProblemError
+from planner.cli import main
+from planner.errors import InputError, ProblemError
 from planner.guesses import GuessRequest, guess_types, random_paths
 from planner.guesses.random_paths import hopper, random_guesses, random_path
 from planner.guesses.scales import robot_scales
@@ -21,6 +22,7 @@ from planner.ocp.guess import Guess
 from planner.ocp.solve import uniform_fractions
 from planner.planning import continuation_schedule, plan
 from planner.planning.budget import ENVIRONMENT, Budget
+from planner.planning.parallel import WORKERS_ENV, default_workers
 from planner.planning.screening import coarse_problem, screen
 from planner.planning.steps import ocp_solver
 from planner.problem import Problem
@@ -254,17 +256,21 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     for a, b in zip(serial.rows, pooled.rows, strict=True):
         assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
         assert b["T"] == pytest.approx(a["T"], rel=1e-9)
-    # the pool is fed a batch ahead; a stop by agreement reads the starts in order up to the end
-    # of the batch where the rule first holds (here: one converged start), as in this process
-    # one by one, and cancels (or leaves unread) the starts queued behind them
+    # the agreement rule is applied after each batch of results (``batch``), in this process as
+    # in the pool (fed ahead of the batch being read): a stop by agreement reads the starts in
+    # order up to the end of the batch where the rule first holds (here: one converged start),
+    # whatever the number of workers; the pool cancels (or leaves unread) the starts behind them
     more = random_guesses(GuessRequest(problem, task))[0][:8]
-    early = {"intervals": 30, "min_starts": 1, "agree": 1}
-    _, serial = screen(problem, task, more, schedule, overrides=early)
-    _, pooled = screen(problem, task, more, schedule, overrides=early, workers=2)
-    first = next(i for i, r in enumerate(pooled.rows) if r["success"])
-    assert len(serial.rows) == first + 1 and len(pooled.rows) == 2 * (first // 2 + 1) < len(more)
-    assert [r["label"] for r in pooled.rows] == [g.label for g in more[: len(pooled.rows)]]
-    assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows[: first + 1]]
+    for batch in (1, 2):
+        early = {"intervals": 30, "min_starts": 1, "agree": 1, "batch": batch}
+        _, serial = screen(problem, task, more, schedule, overrides=early)
+        _, pooled = screen(problem, task, more, schedule, overrides=early, workers=2)
+        first = next(i for i, r in enumerate(serial.rows) if r["success"])
+        read = batch * (first // batch + 1)
+        assert len(serial.rows) == len(pooled.rows) == read < len(more), (batch, first)
+        assert [r["label"] for r in pooled.rows] == [g.label for g in more[:read]]
+        assert [r["status"] for r in serial.rows] == [r["status"] for r in pooled.rows]
+        assert (serial.batch, pooled.batch, serial.workers, pooled.workers) == (batch, batch, 1, 2)
     # the coarse NLP scaled by the robot: the workers scale it as this process does
     scaled = {**overrides, "scaling": "robot"}
     _, serial = screen(problem, task, guesses[:2], schedule, overrides=scaled)
@@ -283,6 +289,28 @@ def test_screening_in_worker_processes_equals_screening_in_this_process():
     for a, b in zip(serial.hops, pooled.hops, strict=True):
         assert (b["status"], b["improved"]) == (a["status"], a["improved"])
         assert b["cost"] == pytest.approx(a["cost"], rel=1e-9)
+
+
+def test_planner_workers_sets_the_processes_of_auto_and_a_bad_value_is_refused(monkeypatch, tmp_path, capsys):
+    """``$PLANNER_WORKERS`` replaces the cores as the worker processes of ``auto`` (the test suite
+    sets 1: pytest-xdist runs one test per core already); unset, ``auto`` is the usable cores (at
+    most 8). Damaged: 0, a negative or a word is an input error naming the variable, and
+    ``planner solve`` exits 2 with that one line."""
+    monkeypatch.setenv(WORKERS_ENV, "3")
+    assert default_workers() == 3
+    monkeypatch.delenv(WORKERS_ENV)
+    assert default_workers() == max(1, min(8, len(os.sched_getaffinity(0))))
+    for bad in ("0", "-2", "two"):
+        monkeypatch.setenv(WORKERS_ENV, bad)
+        with pytest.raises(InputError, match=rf"\$PLANNER_WORKERS: expected a whole number .* got '{bad}'"):
+            default_workers()
+    path = tmp_path / "minimal.yaml"
+    path.write_text(MINIMAL)
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "planner: error: $PLANNER_WORKERS: expected a whole number of worker processes >= 1, got 'two'"
+    ]
+    assert not (tmp_path / "out").exists()
 
 
 def test_the_compiled_screening_nlp_takes_the_interpreted_path_to_the_last_bit(monkeypatch):

@@ -272,6 +272,7 @@ def provide(request: GuessRequest) -> Provided:
             "keep": spec.keep,
             "keep_within": spec.keep_within,
             "workers": spec.workers,
+            "batch": spec.batch,
         },
     )
 

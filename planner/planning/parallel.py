@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..ocp.nlp import NLPResult
 from ..ocp.solve import OCPSolver, Schedule, Step, uniform_fractions
 from ..problem import Problem
@@ -72,11 +73,30 @@ def can_fork_workers() -> bool:
     return not multiprocessing.current_process().daemon
 
 
+WORKERS_ENV = "PLANNER_WORKERS"
+"""Worker processes of ``auto`` (a search's local pool, an executor opened without ``workers``):
+a whole number >= 1 in place of this process's cores. A machine shared with other jobs caps the
+planner with it; the test suite sets 1, as pytest-xdist already runs one test per core. A plan
+does not depend on it (``initial_guess.random.batch``)."""
+
+
 def default_workers() -> int:
-    """Worker processes of a local pool: the cores this process may use (at most 8); 1 in a
-    process that may not start any (:func:`can_fork_workers`)."""
+    """Worker processes of a local pool: ``$PLANNER_WORKERS`` (:data:`WORKERS_ENV`), else the cores
+    this process may use (at most 8); 1 in a process that may not start any
+    (:func:`can_fork_workers`)."""
     if not can_fork_workers():
         return 1
+    text = os.environ.get(WORKERS_ENV, "").strip()
+    if text:
+        try:
+            given = int(text)
+        except ValueError:
+            given = 0
+        if given < 1:
+            raise InputError(
+                f"${WORKERS_ENV}: expected a whole number of worker processes >= 1, got {text!r}"
+            )
+        return given
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
@@ -99,4 +119,12 @@ def local_pool(workers: int) -> Iterator[Executor]:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-__all__ = ["CoarseJob", "can_fork_workers", "coarse_solver", "default_workers", "local_pool", "solve_start"]
+__all__ = [
+    "WORKERS_ENV",
+    "CoarseJob",
+    "can_fork_workers",
+    "coarse_solver",
+    "default_workers",
+    "local_pool",
+    "solve_start",
+]

@@ -44,6 +44,8 @@ class Screening:
     """The best basin was reached by ``agree`` starts before every guess was screened."""
     workers: int = 1
     """Processes the starts ran in."""
+    batch: int = 1
+    """Starts read before the agreement rule is applied (the plan does not depend on ``workers``)."""
     schedule: list[dict] = field(default_factory=list)
     """The solves of each start: weights, torque scale and whether the horizon was fixed."""
     hops: list[dict] = field(default_factory=list)
@@ -71,6 +73,7 @@ class Screening:
             "kept": self.kept,
             "stopped_early": self.stopped_early,
             "workers": self.workers,
+            "batch": self.batch,
             "schedule": self.schedule,
             "hops": self.hops,
             "hop_counts": {
@@ -236,11 +239,12 @@ class _Serial:
 
 class _Pooled:
     """The starts solved as independent tasks of an executor (see :mod:`.parallel`). The pool is
-    kept fed one batch ahead (``lookahead``), so a worker whose start finished early takes the
-    next one instead of waiting for the slowest start of its batch; results are read in order."""
+    kept fed ``lookahead`` starts beyond the batch being read (a batch, or one start per worker
+    where there are more workers), so a worker whose start finished early takes the next one
+    instead of waiting for the slowest start of its batch; results are read in order."""
 
-    def __init__(self, coarse: Problem, task: TaskOCP, executor: Executor, batch: int) -> None:
-        self.coarse, self.executor, self.lookahead = coarse, executor, batch
+    def __init__(self, coarse: Problem, task: TaskOCP, executor: Executor, lookahead: int) -> None:
+        self.coarse, self.executor, self.lookahead = coarse, executor, lookahead
         self.bound = tuple(float(b) for b in task.u_bounds[1])
         tr = coarse.transcription
         self.disc = transcription_of(tr).build(task.ocp, uniform_fractions(tr.intervals))
@@ -325,10 +329,11 @@ def screen(
     coarse NLP's variable scaling, ``transcription.scaling``'s choices). A guess runs
     ``schedule``, or the objective alone where it is marked ``info["solve"] == "objective"``.
     ``executor`` (or ``workers`` > 1: a local pool of that many processes) solves the starts as
-    independent tasks, one batch of ``workers`` queued ahead of the batch being read; the
-    agreement rule is applied after each batch of results in the order of ``guesses``, so the
-    result does not depend on which worker finished first (the queued starts the rule did not
-    need are cancelled, or run out unread). Once it holds, only the guesses marked
+    independent tasks, queued ahead of the batch being read. The agreement rule is applied after
+    each batch of results (``overrides`` ``batch``, default 1) in the order of ``guesses``, in
+    this process as in any pool, so the result depends neither on which worker finished first
+    nor on how many there are (the queued starts the rule did not need are cancelled, or run out
+    unread). Once it holds, only the guesses marked
     ``info["after_agreement"]`` are still screened. ``budget``: no batch is read once it is spent.
 
     Basin hopping (``overrides`` ``hops`` > 0 and a ``hop(centre, index)`` perturbation, see
@@ -349,6 +354,7 @@ def screen(
     chains, rounds = overrides.pop("hop_chains", 1), overrides.pop("hop_round", 1)
     check, hop_iterations = overrides.pop("hop_check", 0), overrides.pop("hop_iterations", None)
     start_options, scaling = overrides.pop("start_options", {}), overrides.pop("scaling", None)
+    batch = max(1, int(overrides.pop("batch", 1)))
     spec = problem.initial_guess.screening.model_copy(update=overrides)
     coarse = coarse_problem(budget.limit(problem) if budget else problem, intervals, spec)
     task = task.with_brake_relaxation(coarse.transcription.brake_relaxation)  # as the pool's workers build it
@@ -376,16 +382,19 @@ def screen(
             workers = 1
         if executor is None and workers > 1 and len(guesses) > 1:
             executor = stack.enter_context(local_pool(min(workers, len(guesses))))
-        batch = max(1, workers if executor is not None else 1)
+        lookahead = max(batch, workers)
 
         def runner_of(problem: Problem) -> _Serial | _Pooled:
-            return _Pooled(problem, task, executor, batch) if executor is not None else _Serial(problem, task)
+            if executor is None:
+                return _Serial(problem, task)
+            return _Pooled(problem, task, executor, lookahead)
 
         runner = runner_of(coarse)
-        record.workers = batch
+        record.workers, record.batch = (workers if executor is not None else 1), batch
         say(
             f"screening {len(guesses)} guesses on {record.transcription}"
             + (f", {batch} at a time" if batch > 1 else "")
+            + (f", in {record.workers} worker processes" if executor is not None else "")
             + " ..."
         )
         found: list[tuple[float, OCPSolution, str]] = []
