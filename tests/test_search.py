@@ -456,6 +456,49 @@ def test_a_script_without_a_main_guard_can_plan_in_worker_processes(tmp_path):
     assert "screened 2 workers 2" in run.stdout
 
 
+@pytest.mark.slow
+def test_the_sequential_stage_targets_run_once_per_inputs_in_a_process():
+    """Book 4.3's sequential stage targets (a multistart of least squares, about 1 s of CPU per
+    stage order) depend neither on the horizon nor on the mesh: a second request of the same
+    problem with another horizon guess and mesh reuses them (the same object). A robot whose
+    second link is longer with the same inertias (one joint placement moved: a key of inertias
+    alone missed it) or another end point computes them again, and finds other targets."""
+    from planner.guesses import passive_path as pp
+    from planner.guesses.base import robot_content
+    from planner.robot import Robot
+
+    p = Problem.from_yaml("problems/book_4_3_planar_paa.yaml")
+    stages = p.initial_guess.passive_path.stages
+    pp._TARGETS.clear()
+    first = pp.stage_targets(build_ocp(p, load_robot(p)), stages, starts=8)
+    q = p.model_copy(deep=True)
+    q.horizon.guess, q.transcription.intervals = 5.0, 37
+    assert pp.stage_targets(build_ocp(q, load_robot(q)), stages, starts=8) == first
+    assert len(pp._TARGETS) == 1
+    (cached,) = pp._TARGETS.values()
+    pp.stage_targets(build_ocp(q, load_robot(q)), stages, starts=8)
+    assert next(iter(pp._TARGETS.values())) is cached
+    robot = load_robot(p)
+    urdf = Path(robot.source_dir) / "planar_paa.urdf"
+    text = urdf.read_text()
+    assert text.count('<origin xyz="0 1.2 0" rpy="0 0 0"/>') == 1
+    limits = dict(zip(robot.actuated, map(float, robot.effort_limit), strict=True))
+
+    def from_text(urdf_text: str) -> Robot:
+        return Robot.from_urdf(
+            urdf_text, robot.actuated, gravity=robot.model.gravity.linear, effort_limit=limits
+        )
+
+    assert robot_content(from_text(text)) == robot_content(robot)  # all else equal
+    longer = from_text(text.replace('<origin xyz="0 1.2 0"', '<origin xyz="0 1.3 0"'))
+    other = pp.stage_targets(build_ocp(p, longer), stages, starts=8)
+    assert len(pp._TARGETS) == 2 and other != first
+    moved = p.model_copy(deep=True)
+    moved.task.final.end_effector.position[1] += 0.1
+    pp.stage_targets(build_ocp(moved, load_robot(moved)), stages, starts=8)
+    assert len(pp._TARGETS) == 3
+
+
 def test_the_rewinding_search_runs_once_per_inputs_in_a_process():
     """The rewinding search (book 3.2's mu sweep, about 20 s of CPU) does not depend on the
         transcription: a second plan of the same problem on another mesh reuses it (same mu, t_d and

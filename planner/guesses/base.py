@@ -14,6 +14,7 @@ import numpy as np
 
 from ..ocp.guess import Guess
 from ..problem import Problem
+from ..robot import Robot
 from ..tasks import TaskOCP
 
 
@@ -79,3 +80,22 @@ class Provider:
     provide: Callable[[GuessRequest], Provided]
     after_candidates: bool = False
     """Runs once the other guesses have been solved (it reads ``GuessRequest.best_T``)."""
+
+
+def robot_content(robot: Robot) -> bytes:
+    """What a provider's search depends on, as bytes for a key of the searches a process keeps:
+    every body's inertial parameters, every joint's and frame's placement (the link lengths, the
+    end effector), gravity, the joints' passive parameters (armature included) and effort limits,
+    and which joints are actuated. Content, not identity: a robot loaded again is the same robot,
+    a perturbed copy (a robustness study's) or one with a longer link is another."""
+    model = robot.model
+    parts = [model.inertias[i].toDynamicParameters() for i in range(1, model.njoints)]
+    parts += [model.jointPlacements[i].homogeneous for i in range(1, model.njoints)]
+    parts += [frame.placement.homogeneous for frame in model.frames]
+    parts += [np.asarray(model.gravity.linear), np.asarray(robot.effort_limit, dtype=float)]
+    parts += list(robot.passive_parameters().values())
+    parts.append(np.asarray(robot.actuated_v, dtype=float))
+    names = [robot.joint_names, [frame.name for frame in model.frames]]
+    return (
+        np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in parts]).tobytes() + repr(names).encode()
+    )

@@ -30,11 +30,11 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from ..errors import ProblemError
-from ..methods.target_angles import sequential_targets
+from ..methods.target_angles import StageTargets, sequential_targets
 from ..ocp.guess import Guess, from_trajectory
 from ..robot import Robot
 from ..trajectory import Trajectory
-from .base import GuessRequest, Provided
+from .base import GuessRequest, Provided, robot_content
 
 
 def _quintic(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -152,10 +152,27 @@ def stage_targets(
             "initial_guess.passive_path: an end-effector target needs two stages of one active joint each "
             f"(the book's sequential scheme), got {groups}"
         )
-    found = sequential_targets(
-        robot, target, [g[0] for g in groups], q0=x0[: robot.nq], frame=frame, starts=starts, seed=seed
-    )
+    order = [g[0] for g in groups]
+    key = (robot_content(robot), np.asarray(target, float).tobytes(), frame, tuple(order))
+    key += (np.asarray(x0[: robot.nq], float).tobytes(), starts, seed)
+    if key not in _TARGETS:
+        if len(_TARGETS) >= _KEPT:
+            _TARGETS.pop(next(iter(_TARGETS)))
+        _TARGETS[key] = sequential_targets(
+            robot, target, order, q0=x0[: robot.nq], frame=frame, starts=starts, seed=seed
+        )
+    found = _TARGETS[key]
     return [{g[0]: found.targets[g[0]]} for g in groups]
+
+
+_TARGETS: dict[tuple, StageTargets] = {}
+"""The sequential targets this process found, by their inputs (the robot's content, the end
+point, the frame, the stage order, the start, the multistart's size and seed), at most
+:data:`_KEPT`: a multistart of SciPy's least squares (about 1.7 s of CPU per stage order on book
+4.4) that does not depend on the horizon, the transcription or a rounding-level perturbation of
+the guesses, so a study of one problem (its fragility seeds, other meshes and horizons) runs
+it once."""
+_KEPT = 8
 
 
 def guess_of_plan(task, plan: list[dict[str, float]], T: float) -> Guess:

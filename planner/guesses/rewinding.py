@@ -34,7 +34,7 @@ from ..problem import RewindingSpec
 from ..robot import Robot
 from ..sim.plant import Plant
 from ..trajectory import Trajectory
-from .base import GuessRequest, Provided
+from .base import GuessRequest, Provided, robot_content
 
 
 @dataclass
@@ -234,26 +234,10 @@ study of the same problem on several meshes runs it once."""
 _KEPT = 4
 
 
-def _robot_content(robot: Robot) -> bytes:
-    """What the fall depends on: every body's inertial parameters, gravity, the joints' passive
-    parameters (armature included) and effort limits, and which joints are actuated. Content,
-    not identity: a robot loaded again is the same robot, a perturbed copy (a robustness study's)
-    is another."""
-    model = robot.model
-    parts = [model.inertias[i].toDynamicParameters() for i in range(1, model.njoints)]
-    parts += [np.asarray(model.gravity.linear), np.asarray(robot.effort_limit, dtype=float)]
-    parts += list(robot.passive_parameters().values())
-    parts.append(np.asarray(robot.actuated_v, dtype=float))
-    return (
-        np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in parts]).tobytes()
-        + repr(robot.joint_names).encode()
-    )
-
-
 def _search(request: GuessRequest) -> RewindingResult:
     spec, task = request.problem.initial_guess.rewinding, request.task
     key = (
-        _robot_content(task.robot),
+        robot_content(task.robot),
         np.asarray(task.xT_guess, dtype=float).tobytes(),
         np.asarray(task.x0_guess, dtype=float).tobytes(),
         spec.model_dump_json(),
