@@ -15,35 +15,49 @@ os.environ.setdefault("PLANNER_TIME_BUDGET", "480")
 os.environ.setdefault("PLANNER_WORKERS", "1")
 
 
-# Seconds of the heaviest xdist groups in CI on this 2-core machine (--durations=30 of the runs of
-# 2026-12-18 summed per group; test_obstacles and test_brakes_planning after their changes
-# estimated from standalone times). The groups start heaviest first, so that no long group is
-# left to run alone at the end; groups not listed follow in collection order. A stale figure
-# only costs wall time, never a result.
+# Seconds of the xdist groups of 15 s or more in a full run on this 2-core machine (the
+# --durations=0 of 2026-12-25 summed per group: cold caches, every search in its test's process).
+# The groups start heaviest first, so that no long group is left to run alone at the end; groups
+# not listed follow in collection order. A stale figure only costs wall time, never a result.
 GROUP_SECONDS = {
-    "test_closed_loop": 175,
-    "test_swing_up-book_4_4_planar_pa3": 180,
-    "notebook-05_brakes_and_obstacles": 130,
-    "test_brakes_planning": 100,
-    "test_check": 100,  # book 4.2's plan and the UTGR's 70 s plan at finer samples
-    "test_swing_up-nmpc_planar_paa": 85,
-    "test_swing_up-spong_acrobot_min_time": 80,
-    "test_planar": 80,
-    "zoo-acrobot_large_strong": 75,
-    "zoo-acrobot_unit": 65,
-    "test_obstacles": 60,
-    "test_book_controllers": 60,
-    "zoo-acrobot_spong_weak": 60,
-    "zoo-acrobot_large": 55,
-    "notebook-02_closed_loop": 50,
-    "test_swing_up-seed003_obstacles_min_time": 50,
+    "test_sweep": 165,
+    "test_closed_loop": 125,
+    "test_swing_up-book_4_4_planar_pa3": 115,
+    "test_swing_up-seed003_obstacles_min_time": 105,
+    "test_planar": 95,
+    "test_nmpc": 95,
+    "notebook-05_brakes_and_obstacles": 75,
+    "test_search": 75,
+    "test_check": 70,
+    "test_refinement": 65,
+    "zoo-acrobot_spong_weak": 55,
     "zoo-paa_three_link": 50,
-    "notebook-03_planar_passive_first_joint": 45,
-    "zoo-realaigym_acrobot": 40,
-    "test_sweep": 55,
+    "zoo-acrobot_unit": 45,
+    "test_obstacles": 45,
+    "zoo-acrobot_large_strong": 45,
+    "notebook-02_closed_loop": 40,
+    "test_brakes_planning": 40,
+    "test_trajectory": 35,
+    "test_swing_up-spong_acrobot_min_time": 35,
+    "zoo-acrobot_large": 30,
     "viewer": 30,
-    "test_flexible": 35,
-    "notebook-06_beyond_rigid_chains": 30,
+    "test_seed001": 30,
+    "notebook-03_planar_passive_first_joint": 30,
+    "zoo-realaigym_acrobot": 30,
+    "zoo-acrobot_tiny_strong": 30,
+    "test_flexible": 25,
+    "test_swing_up-nmpc_planar_paa": 25,
+    "notebook-06_beyond_rigid_chains": 25,
+    "test_swing_up-book_3_2_rewinding_acrobot": 25,
+    "notebook-01_time_optimal_swing_up": 25,
+    "zoo-pendubot_unit_weak": 25,
+    "test_swing_up-seed001_ppr_min_time": 25,
+    "notebook-04_nmpc": 25,
+    "test_swing_up-N-book_3_2_rewinding_acrobot": 25,
+    "test_swing_up-N-spong_acrobot_min_time": 20,
+    "zoo-acrobot_tiny": 20,
+    "zoo-pendubot_tiny": 15,
+    "test_swing_up-book_3_1_pendubot_swing_up": 15,
 }
 
 

@@ -631,13 +631,14 @@ def test_a_sweep_can_track_each_plan_in_closed_loop(tmp_path):
 
 
 # Added to test_search's minimal Spong file: a random-path search of 6 starts (and its basin hops)
-# screened 2 at a time.
+# screened 2 at a time; no plots or page (the summaries are compared).
 SCREENED = """\
 transcription: {intervals: 40}
 initial_guess:
   type: random
   random: {starts: 6, workers: 2}
   screening: {intervals: 20, min_starts: 6, agree: 6, keep: 1}
+outputs: {plots: false, animation: false}
 """
 
 
