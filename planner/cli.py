@@ -299,7 +299,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
     problem = _load_problem(args.problem)
     console = _stderr_console(args.quiet)
-    console.print(f"planning the reference of {problem.name} ...")
+    from .closed_loop import GOAL_CONTROLLERS, ONLINE_CONTROLLERS
+
+    names = args.controllers or problem.verify.controllers
+    if all(n in GOAL_CONTROLLERS + ONLINE_CONTROLLERS for n in names):
+        console.print(f"{problem.name}: {names} steer from task.initial by their own law (nothing to plan)")
+    else:
+        console.print(f"planning the reference of {problem.name} ...")
     with _executor_of(args, console) as executor:
         study = robustness(
             problem,

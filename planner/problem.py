@@ -1148,6 +1148,7 @@ ControllerName = Literal[
     "nmpc_ftsm",
     "geometric_phase",
     "partition",
+    "two_stage",
 ]
 CaseSetName = Literal[
     "nominal", "book_3_2", "book_3_2_parts", "params_10", "params_20", "delays", "impulse", "book_4_6"
@@ -1220,6 +1221,50 @@ class PartitionSpec(StrictModel):
     wrap: bool = Field(False, description="the angles in V wrapped (True) or as printed [-]")
 
 
+class TwoStageSpec(StrictModel):
+    """Book 3.4's reduced-order two-stage control of an n-link vertical arm with one passive joint
+    (``planner.control.TwoStageSwingUp``). Its gains differ per arm and per passive joint, so they
+    have no defaults: book 3.4's two cases are ``problems/book_3_4_case1_two_stage.yaml`` and
+    ``problems/book_3_4_case2_two_stage.yaml``. The thresholds default to the book's."""
+
+    gammas: dict[str, Annotated[Number, Field(gt=0)]] = Field(
+        description="stage 1's damping gamma_k of each folded joint, by joint name [1/s]"
+    )
+    mu1: Number = Field(gt=0, description="energy weight of the reduced arm's V_a [-]")
+    mu2: Number = Field(gt=0, description="angle weight of the reduced arm's V_a [-]")
+    gamma_c: Number = Field(gt=0, description="stage 2's constant damping of the swing-up law [-]")
+    eta: Number = Field(gt=0, description="stage 2's swing-up gain [-]")
+    break_joint: str | None = Field(
+        None,
+        description=(
+            "the joint that splits the arm into two composite links when joint 1 is passive (default: "
+            "joint 2); with another joint passive it is that joint [-]"
+        ),
+    )
+    E0: Number | None = Field(None, description="energy of the upright at rest (default: from the model) [J]")
+    K: list[Number] | None = Field(
+        None,
+        min_length=4,
+        max_length=4,
+        description="the reduced arm's balance gain on [q1, qv, q1', qv'] (default: its LQR) [-]",
+    )
+    Q: Number = Field(1.0, gt=0, description="LQR state weight (x identity) where K is not given [-]")
+    R: Number = Field(0.5, gt=0, description="LQR input weight where K is not given [-]")
+    rho_fold: list[Annotated[Number, Field(gt=0)]] = Field(
+        [1e-5, 1e-5],
+        min_length=2,
+        max_length=2,
+        description="stage 2 starts with every folded joint within rho_1k [rad] and rho_2k [rad/s] of rest",
+    )
+    rho_q: list[Annotated[Number, Field(gt=0)]] = Field(
+        [math.pi / 6, math.pi / 6],
+        min_length=2,
+        max_length=2,
+        description="attractive area: |q1| <= rho_11 and |q1 + qv| <= rho_1v [rad]",
+    )
+    rho_e: Number = Field(0.5, gt=0, description="attractive area: |E - E0| <= rho_e [J]")
+
+
 class ImpulseSpec(StrictModel):
     torque: Number = Field(1.0, description="torque of the pulse on joint [N m]")
     duration: Number = Field(0.01, gt=0, description="length of the pulse [s]")
@@ -1260,6 +1305,19 @@ class VerifySpec(StrictModel):
     nmpc_ftsm: NMPCSlidingModeSpec = Field(default_factory=NMPCSlidingModeSpec)
     geometric_phase: GeometricPhaseSpec = Field(default_factory=GeometricPhaseSpec)
     partition: PartitionSpec = Field(default_factory=PartitionSpec)
+    two_stage: TwoStageSpec | None = Field(
+        None, description="book 3.4's two-stage law's gains (required by the two_stage controller) [-]"
+    )
+
+    @model_validator(mode="after")
+    def _two_stage_gains(self):
+        if "two_stage" in self.controllers and self.two_stage is None:
+            raise ValueError(
+                "the two_stage controller needs its gains in verify.two_stage (gammas, mu1, mu2, gamma_c, "
+                "eta): they differ per arm; book 3.4's are in problems/book_3_4_case1_two_stage.yaml and "
+                "problems/book_3_4_case2_two_stage.yaml"
+            )
+        return self
 
     @field_validator("cases")
     @classmethod

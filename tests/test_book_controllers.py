@@ -312,3 +312,90 @@ def test_partition_swing_up_on_a_three_link_arm_of_other_masses():
     assert worst < 1e-6
     assert damaged > 1e-3
     assert min(abs(f) for f in denominators) == pytest.approx(0.005, abs=5e-4)
+
+
+ROOT = __import__("pathlib").Path(__file__).parents[1]
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_book_3_4_files_hold_the_digests_gains_and_reach_the_controller(case):
+    """Issue 14, item 2: problems/book_3_4_case{1,2}_two_stage.yaml hold book 3.4's gains and
+    thresholds (the digest's, FOUR_LINK above) and its X(0), and `verify.two_stage` reaches
+    the controller that `planner verify` builds (the gains differ per case, so the schema has no
+    defaults for them; the thresholds default to the book's)."""
+    from planner.closed_loop import make_controller
+    from planner.problem import Problem
+
+    name, gains, x0 = FOUR_LINK[case]
+    p = Problem.from_yaml(ROOT / "problems" / f"book_3_4_case{case}_two_stage.yaml")
+    assert p.robot.name == name and p.verify.controllers == ["two_stage"]
+    np.testing.assert_allclose(p.task.initial.q, x0[:4], atol=1e-15)
+    robot = robots.load(name)
+    ctrl = make_controller("two_stage", robot, None, p.verify, goal=np.zeros(8))
+    book = TwoStageSwingUp(robot, **gains)
+    np.testing.assert_array_equal(ctrl.gamma, book.gamma)
+    np.testing.assert_array_equal(ctrl.K, book.K)
+    assert ctrl.folded == book.folded and ctrl.v == book.v
+    for attr in ("alpha1", "alpha2", "eta", "eps_q", "eps_E"):
+        assert getattr(ctrl.reduced, attr) == pytest.approx(getattr(book.reduced, attr)), attr
+    assert (ctrl.gamma_c, ctrl.rho_fold) == (book.gamma_c, (1e-5, 1e-5))
+    assert p.verify.two_stage.rho_q == pytest.approx([math.pi / 6] * 2) and p.verify.two_stage.rho_e == 0.5
+
+
+def test_two_stage_without_its_gains_or_with_gains_of_another_arm_exits_2(tmp_path, capsys):
+    """Damaged book 3.4 files: the two_stage controller without verify.two_stage is refused by
+    `planner validate` (the gains have no defaults), and case 1's gains on case 2's arm (joint 3
+    passive: its folded joints are joint2 and joint4) by `planner verify` before any run; each
+    exits 2 with one line naming verify.two_stage."""
+    import yaml
+
+    from planner.cli import main
+
+    data = yaml.safe_load((ROOT / "problems" / "book_3_4_case1_two_stage.yaml").read_text())
+    bare = {**data, "verify": {k: v for k, v in data["verify"].items() if k != "two_stage"}}
+    path = tmp_path / "bare.yaml"
+    path.write_text(yaml.safe_dump(bare))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "verify.two_stage" in err, err
+    other = {**data, "robot": {"name": "book_four_link_passive3"}}
+    del other["verify"]["two_stage"]["break_joint"]  # (else the break joint is refused first)
+    path = tmp_path / "other.yaml"
+    path.write_text(yaml.safe_dump(other))
+    assert main(["verify", str(path), "--quiet", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "verify.two_stage" in err and "joint2" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_book_3_4_case_1_sampled_at_1_khz_never_leaves_stage_1(tmp_path, capsys):
+    """Issue 14, item 3, refuted under sampling: `planner verify` of case 1's file (the book's
+    gains and thresholds; the study's plant RK4 and zero-order-hold control at 1 ms) for 20 s.
+    In continuous time stage 2 starts at 18.116 s (test above); sampled, the folding law holds
+    only to the hold's residual, so the folded joints move at up to 1e-3 to 5e-2 rad/s, far above
+    the book's rho_2k = 1e-5 rad/s, and stage 1 never ends: no mode switch is logged, and the run
+    fails (exit 1). Damaged: the thresholds widened to 1e-2 rad and 5e-2 rad/s, stage 2 starts
+    (at 6.84 s)."""
+    import yaml
+
+    from planner.cli import main
+
+    data = yaml.safe_load((ROOT / "problems" / "book_3_4_case1_two_stage.yaml").read_text())
+    data["verify"]["duration"] = 20.0
+    path = tmp_path / "case1.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["verify", str(path), "--quiet", "--out", str(tmp_path / "out")]) == 1
+    capsys.readouterr()
+    (run,) = __import__("json").loads((tmp_path / "out" / "verify.json").read_text())["runs"]
+    assert run["mode_switches"] == [] and not run["success"], run
+    csv = np.genfromtxt(tmp_path / "out" / "closed_loop_two_stage.csv", delimiter=",", names=True)
+    late = csv[csv["t"] >= 10.0]
+    folded_v = np.abs(np.column_stack([late["v_joint3"], late["v_joint4"]]))
+    assert 1e-3 < folded_v.max() < 5e-2, folded_v.max()
+    data["verify"]["two_stage"]["rho_fold"] = [1e-2, 5e-2]
+    path.write_text(yaml.safe_dump(data))
+    assert main(["verify", str(path), "--quiet", "--out", str(tmp_path / "wide")]) == 1
+    (run,) = __import__("json").loads((tmp_path / "wide" / "verify.json").read_text())["runs"]
+    assert [mode for _, mode in run["mode_switches"]] == ["swing_up"], run["mode_switches"]
+    assert run["mode_switches"][0][0] == pytest.approx(6.841, abs=1e-9)

@@ -150,12 +150,15 @@ def test_minimal_time_does_not_depend_on_N(name):
 
 # solved and verified by their own tests (with more checks): tests/test_planar.py plans the
 # chapter-4 problems, tests/test_nmpc.py the reference of the NMPC tracking problem,
-# tests/test_brakes_planning.py the brake scenario (written, then passed by planner check)
+# tests/test_brakes_planning.py the brake scenario (written, then passed by planner check); book
+# 3.4's two files are the two-stage law's (`planner verify` with no plan, tests/test_book_controllers.py)
 SOLVED_ELSEWHERE = {
     "book_4_2_planar_acrobot",
     "book_4_3_planar_paa",
     "nmpc_spong_tracking",
     "seed003_brakes_two_obstacles",
+    "book_3_4_case1_two_stage",
+    "book_3_4_case2_two_stage",
 }
 SHIPPED = sorted(  # sweep_*.yaml are sweep files (planner sweep; tests/test_sweep.py)
     p.stem

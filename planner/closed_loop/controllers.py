@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import control
 from ..control.base import Controller
-from ..errors import ProblemError
+from ..errors import InputError, ProblemError
 from ..problem import VerifySpec
 from ..robot import Robot
 from ..trajectory import Trajectory
@@ -95,9 +95,37 @@ def _partition(robot: Robot, spec: VerifySpec, goal: np.ndarray) -> Controller:
     )
 
 
+def _two_stage(robot: Robot, spec: VerifySpec, goal: np.ndarray) -> Controller:
+    t = spec.two_stage
+    if t is None:  # a VerifySpec built without validation
+        raise ProblemError(
+            "verify.two_stage: the two_stage controller needs its gains (gammas, mu1, mu2, ...)"
+        )
+    try:
+        return control.TwoStageSwingUp(
+            robot,
+            gammas=dict(t.gammas),
+            mu1=t.mu1,
+            mu2=t.mu2,
+            gamma_c=t.gamma_c,
+            eta=t.eta,
+            break_joint=t.break_joint,
+            E0=t.E0,
+            K=t.K,
+            Q=t.Q,
+            R=t.R,
+            rho_fold=tuple(t.rho_fold),
+            rho_q=tuple(t.rho_q),
+            rho_e=t.rho_e,
+        )
+    except InputError as exc:  # the gains do not fit the file's robot
+        raise ProblemError(f"verify.two_stage: {exc}") from exc
+
+
 GOAL_FACTORIES: dict[str, Callable[[Robot, VerifySpec, np.ndarray], Controller]] = {
     "geometric_phase": _geometric_phase,
     "partition": _partition,
+    "two_stage": _two_stage,
 }
 """Controllers that steer to the task's final state by their own law (no reference is planned):
 name -> factory(robot, spec, goal state)."""

@@ -64,7 +64,20 @@ class Run:
             "energy": s.energy,
             "realai_score": s.realai_score,
             "least_clearance": self.clearance,
+            "mode_switches": self.mode_switches(),
         }
+
+    def mode_switches(self) -> list[tuple[float, str]]:
+        """(time [s], mode) where the controller's logged mode changed, for controllers that log
+        one (the swing-up laws: energy, partition, two-stage); empty for the others."""
+        switches, last = [], None
+        for entry in self.result.controller_log:
+            mode = entry.get("mode")
+            if mode is not None and mode != last:
+                if last is not None:
+                    switches.append((float(entry["t"]), str(mode)))
+                last = mode
+        return switches
 
 
 @dataclass
@@ -89,7 +102,8 @@ ONLINE_CONTROLLERS = ("nmpc_ftsm",)
 
 GOAL_CONTROLLERS = tuple(GOAL_FACTORIES)
 """Controllers that steer to the task's final state by their own law (seed 001's geometric phase,
-book 3.3's partition control): no reference is planned first (:func:`run_goal_study`)."""
+book 3.3's partition control, book 3.4's two-stage control): no reference is planned first
+(:func:`run_goal_study`)."""
 
 
 def study_spec(problem: Problem, case_sets: list[str] | None = None) -> VerifySpec:
