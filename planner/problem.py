@@ -575,6 +575,10 @@ class TranscriptionSpec(StrictModel):
 
 
 # ---------------------------------------------------------------------------- initial guess
+ANGLE_TOLERANCE = [0.05 * math.pi, 0.05]
+"""Book (3.78)'s settling half-widths of the two angles [rad], the rewinding's default."""
+
+
 class RewindingSpec(StrictModel):
     """The book's rewinding method (section 3.2): fall from near the target under artificial
     friction tau = -mu v on the active joints, search mu for the shortest settling time t_d,
@@ -586,17 +590,32 @@ class RewindingSpec(StrictModel):
     joint_offset: str | None = Field(
         None, description="joint whose angle is offset by epsilon (default: the first) [-]"
     )
-    mu_min: Number = Field(0.0012, gt=0, description="smallest friction coefficient searched [N m s/rad]")
-    mu_max: Number = Field(0.003, gt=0, description="largest friction coefficient searched [N m s/rad]")
-    mu_step: Number = Field(2e-5, gt=0, description="grid step of the global search [N m s/rad]")
+    mu_min: Number | None = Field(
+        None,
+        gt=0,
+        description=(
+            "smallest friction coefficient searched (default: 0.02 mu_s, with mu_s = |E_top - E_bottom| / "
+            "(2 pi omega n_a) from the robot: the friction that dissipates the energy in one period of "
+            "its slowest oscillation at 1 rad of swing, shared by its n_a actuated joints) [N m s/rad]"
+        ),
+    )
+    mu_max: Number | None = Field(
+        None, gt=0, description="largest friction coefficient searched (default: mu_s) [N m s/rad]"
+    )
+    mu_step: Number | None = Field(
+        None, gt=0, description="grid step of the global search (default: 1/80 of the range) [N m s/rad]"
+    )
     refine: bool = Field(True, description="refine the best grid points with a bounded scalar search [-]")
     settling: Literal["first_entry", "stay", "angles"] = Field(
         "first_entry",
         description="t_d: first entry into the settling set, entry after which the state stays, or angles only [-]",
     )
     angle_tolerance: list[Number] | Number = Field(
-        [0.05 * math.pi, 0.05],
-        description="settling set half-widths of the angles, per joint [rad] (book (3.78))",
+        default_factory=lambda: list(ANGLE_TOLERANCE),
+        description=(
+            "settling set half-widths of the angles, one for every joint or one per joint [rad] (default: "
+            "book (3.78)'s two, the second for every joint after the first on a longer arm)"
+        ),
     )
     velocity_tolerance: list[Number] | Number = Field(
         0.05, description="settling set half-widths of velocities [rad/s]"
@@ -619,7 +638,7 @@ class RewindingSpec(StrictModel):
 
     @model_validator(mode="after")
     def _range(self):
-        if not self.mu_min < self.mu_max:
+        if self.mu_min is not None and self.mu_max is not None and not self.mu_min < self.mu_max:
             raise ValueError(f"mu_min must be below mu_max, got {self.mu_min} >= {self.mu_max} [N m s/rad]")
         return self
 

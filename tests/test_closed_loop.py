@@ -218,7 +218,8 @@ def test_book_3_1_pendubot_does_not_switch():
 @pytest.fixture(scope="module")
 def rewound():
     robot = robots.load("book_acrobot_3_2")
-    return robot, rewinding(robot, np.zeros(4), np.array([np.pi, 0, 0, 0]), RewindingSpec())
+    book = RewindingSpec(mu_min=0.0012, mu_max=0.003, mu_step=2e-5)  # book 3.2's grid
+    return robot, rewinding(robot, np.zeros(4), np.array([np.pi, 0, 0, 0]), book)
 
 
 def test_ackermann_places_the_book_poles(rewound):

@@ -9,8 +9,8 @@ friction on its active joints, tau_a = -mu v_a, until it settles near the start 
 is an exact solution of the (undamped) dynamics that swings the robot up: a dynamically feasible
 warm start, and the book's own swing-up. The book picks mu by a 1-D sweep minimizing t_d. An
 independent check found t_d(mu) very irregular, so :func:`rewinding` searches mu globally
-(a fine grid, then a bounded scalar refinement around the best grid points) and says which
-definition of t_d it used:
+(a fine grid, then a bounded scalar refinement around the best grid points; the grid's range from
+the robot unless the file gives it, :func:`mu_range`) and says which definition of t_d it used:
 
 - ``first_entry``: the first time the state enters the settling set (3.78);
 - ``stay``: the time after which the state never leaves it (within ``max_time``);
@@ -29,8 +29,9 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..angles import wrap
+from ..errors import ProblemError
 from ..ocp.guess import from_trajectory
-from ..problem import RewindingSpec
+from ..problem import ANGLE_TOLERANCE, RewindingSpec
 from ..robot import Robot
 from ..sim.plant import Plant
 from ..trajectory import Trajectory
@@ -76,6 +77,28 @@ class RewindingResult:
         }
 
 
+def _per_joint(value, robot: Robot, field: str) -> np.ndarray:
+    """A settling half-width per joint: a number for every joint, or one value per joint; the
+    default angle list (book (3.78), two joints) gives its second value to every joint after the
+    first on a longer arm.
+
+    Raises:
+        ProblemError: a list of another length than the robot's joints, naming the field.
+    """
+    values = np.atleast_1d(np.asarray(value, dtype=float))
+    nq = robot.nq
+    if values.size == 1:
+        return np.full(nq, values[0])
+    if field == "angle_tolerance" and list(value) == ANGLE_TOLERANCE and nq > 2:
+        return np.concatenate([values, np.full(nq - 2, values[1])])
+    if values.size != nq:
+        raise ProblemError(
+            f"initial_guess.rewinding.{field}: expected one value or {nq} (one per joint of "
+            f"{robot.joint_names}), got {values.size}"
+        )
+    return values
+
+
 class _Fall:
     """Falls from x_eps under tau_a = -mu v_a, with settling tests around x_bottom."""
 
@@ -86,8 +109,8 @@ class _Fall:
         self.spec = spec
         nq = robot.nq
         self.q_bottom = x_bottom[:nq]
-        self.tol_q = np.broadcast_to(np.asarray(spec.angle_tolerance, dtype=float), (nq,))
-        self.tol_v = np.broadcast_to(np.asarray(spec.velocity_tolerance, dtype=float), (nq,))
+        self.tol_q = _per_joint(spec.angle_tolerance, robot, "angle_tolerance")
+        self.tol_v = _per_joint(spec.velocity_tolerance, robot, "velocity_tolerance")
         self.steps = int(math.ceil(spec.max_time / spec.step))
         self.evaluations = 0
         self.e_bottom = robot.energy(self.q_bottom, np.zeros(nq))
@@ -152,6 +175,36 @@ class _Fall:
         return self.settling_time(xs, us, definition)
 
 
+MU_RANGE = (0.02, 1.0)
+"""The default friction range, as multiples of the robot's mu_s (:func:`mu_range`)."""
+MU_POINTS = 80
+"""Grid steps over the range when ``mu_step`` is not given."""
+
+
+def mu_range(robot: Robot, fall: _Fall, spec: RewindingSpec) -> dict:
+    """``mu_min``, ``mu_max``, ``mu_step`` of the search: the file's, else from the robot's
+    mu_s = |E_top - E_bottom| / (2 pi omega n_a) [N m s/rad], the friction that dissipates the
+    fall's energy in one period 2 pi / omega of the slowest oscillation about the bottom state at
+    a swing of 1 rad (power mu (omega x 1 rad)^2 on each of the n_a actuated joints); omega = 1 rad/s
+    where nothing restores the arm. Book 3.2's Acrobot: mu_s = 0.0112, its printed mu 0.00182.
+
+    Raises:
+        ProblemError: a range that is empty once the defaults are filled in.
+    """
+    omega = robot.slowest_frequency(fall.q_bottom) or 1.0
+    scale = abs(fall.e_top - fall.e_bottom) / (2 * math.pi * omega * max(1, len(robot.actuated_v)))
+    scale = max(scale, 1e-9)
+    lo = spec.mu_min if spec.mu_min is not None else MU_RANGE[0] * scale
+    hi = spec.mu_max if spec.mu_max is not None else MU_RANGE[1] * scale
+    if not lo < hi:
+        raise ProblemError(
+            f"initial_guess.rewinding: mu_min {lo:.6g} must be below mu_max {hi:.6g} [N m s/rad] (the "
+            f"default of the one not given is {MU_RANGE} x the robot's mu_s = {scale:.6g})"
+        )
+    step = spec.mu_step if spec.mu_step is not None else (hi - lo) / MU_POINTS
+    return {"mu_min": float(lo), "mu_max": float(hi), "mu_step": float(step)}
+
+
 def rewinding(robot: Robot, x_top: np.ndarray, x_bottom: np.ndarray, spec: RewindingSpec) -> RewindingResult:
     """Search mu for the fastest fall from near ``x_top`` into the settling set around
     ``x_bottom``, then rewind it (see the module docstring)."""
@@ -160,6 +213,7 @@ def rewinding(robot: Robot, x_top: np.ndarray, x_bottom: np.ndarray, spec: Rewin
     x_eps[robot.v_index(joint)] += spec.epsilon
     fall = _Fall(robot, x_eps, np.asarray(x_bottom, dtype=float), spec)
 
+    spec = spec.model_copy(update=mu_range(robot, fall, spec))
     grid = np.arange(spec.mu_min, spec.mu_max + 0.5 * spec.mu_step, spec.mu_step)
     definition = spec.settling
     values = np.array([fall.t_d(mu, definition) for mu in grid])
