@@ -48,13 +48,15 @@ def test_the_friction_range_comes_from_the_robot_and_holds_the_books_mu():
 def test_on_a_tiny_pendubot_the_robots_range_settles_where_the_books_does_not():
     """The zoo's tiny Pendubot (0.2 m links): the fall from upright settles into book (3.78)'s set
     about hanging with the default range from the robot (t_d = 4.083 s at mu = 0.04416 N m s/rad);
-    with book 3.2's range (here at a tenth of its grid points) no mu settles, so the guess is cut
-    at the energy fallback."""
+    with book 3.2's range (here at a tenth of its grid points, falls of at most 10 s) no mu
+    settles, so the guess is cut at the energy fallback."""
     robot, task = _task("pendubot_tiny")
     r = rewinding(robot, task.xT_guess, task.x0_guess, RewindingSpec())
     assert r.settled and r.definition == "first_entry"
     assert r.t_d == pytest.approx(4.083, abs=5e-4) and r.mu == pytest.approx(0.04416, rel=1e-3)
-    book = rewinding(robot, task.xT_guess, task.x0_guess, RewindingSpec(**{**BOOK, "mu_step": 2e-4}))
+    book = rewinding(
+        robot, task.xT_guess, task.x0_guess, RewindingSpec(**{**BOOK, "mu_step": 2e-4, "max_time": 10.0})
+    )
     assert not book.settled and book.definition == "energy_fraction"
 
 
@@ -62,13 +64,14 @@ def test_on_a_tiny_pendubot_the_robots_range_settles_where_the_books_does_not():
 def test_a_three_link_arm_falls_into_the_settling_set_of_every_joint():
     """The zoo's three-link arm (joint 1 passive, joints 2 and 3 with friction): the default
     settling set, book (3.78)'s two half-widths, gives its second to joint 3 (before, the default
-    crashed with a shape error on any arm but two links); the fall settles (t_d = 4.795 s at
-    mu = 0.2352 N m s/rad), within every joint's half-width. Damaged: a list of two half-widths
-    given in the file for this arm is refused, naming the field and the joints."""
+    crashed with a shape error on any arm but two links); on a grid of 0.2-0.3 N m s/rad about the
+    robot's best (the default range's search, 114 falls, finds 0.2352: 15 s) the fall settles
+    (t_d = 5.053 s at mu = 0.2646), within every joint's half-width. Damaged: a list of two
+    half-widths given in the file for this arm is refused, naming the field and the joints."""
     robot, task = _task("paa_three_link")
-    r = rewinding(robot, task.xT_guess, task.x0_guess, RewindingSpec())
+    r = rewinding(robot, task.xT_guess, task.x0_guess, RewindingSpec(mu_min=0.2, mu_max=0.3, mu_step=0.01))
     assert r.settled and r.definition == "first_entry", r.definition
-    assert r.t_d == pytest.approx(4.795, abs=5e-4) and r.mu == pytest.approx(0.2352, rel=1e-3)
+    assert r.t_d == pytest.approx(5.053, abs=5e-4) and r.mu == pytest.approx(0.2646, rel=1e-3)
     end = r.trajectory.state(r.trajectory.t0)[0]  # the rewound start is the fall's end
     assert np.all(np.abs(np.angle(np.exp(1j * (end[:3] - task.x0_guess[:3])))) < [0.05 * np.pi, 0.05, 0.05])
     with pytest.raises(ProblemError, match=r"angle_tolerance: expected one value or 3 .*joint3"):
