@@ -7,8 +7,10 @@ description: >
   (verify.two_stage) and no plan. The book reports its switches at 14.42 s and 19.85 s and the
   balance at about 22 s; in our closed loop stage 2 starts at 18.1 s (stage 1 is linear, so this
   follows from gamma_k and rho_1k, rho_2k) and the attractive area is not reached
-  (models/README.md). `planner solve` of this file plans a minimum-effort swing-up in the book's
-  22 s (the book sets no torque limit); the suite does not plan it.
+  (models/README.md). The file is for `planner verify`: its objective (minimum effort in the
+  book's 22 s, no torque limit: the book sets none) only makes it a valid problem, and `planner
+  solve` of it does not verify (measured once: 60 intervals over 22 s leave a passive residual
+  of 935 N m that the refinement does not lower within a 240 s budget).
 source: book section 3.4, Table 3.4, case 1 (gains, thresholds and X(0) as printed)
 robot:
   name: book_four_link_passive1

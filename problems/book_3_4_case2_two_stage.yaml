@@ -6,9 +6,10 @@ description: >
   up and an LQR balances it). `planner verify` runs the law with the book's gains and thresholds
   (verify.two_stage) and no plan. The book reports its switches at 13.32 s and 14.91 s and the
   balance at about 16 s; stage 1 is linear, and with gamma_4 = 0.41 joint 4 needs 51.7 s to come
-  within rho_1k, rho_2k of rest (models/README.md), so the study runs 60 s. `planner solve` of
-  this file plans a minimum-effort swing-up in the book's 16 s (the book sets no torque limit);
-  the suite does not plan it.
+  within rho_1k, rho_2k of rest (models/README.md), so the study runs 60 s. The file is for
+  `planner verify`: its objective (minimum effort in the book's 16 s, no torque limit: the book
+  sets none) only makes it a valid problem; `planner solve` of it is not planned by the suite
+  (case 1's does not verify).
 source: book section 3.4, Table 3.4, case 2 (gains, thresholds and X(0) as printed)
 robot:
   name: book_four_link_passive3
