@@ -233,6 +233,47 @@ def test_the_cost_refinement_halves_the_switch_interval_until_the_time_converges
     assert rounds[-3].cost - rounds[-2].cost > 3e-6 * rounds[-2].cost  # it stopped at the first
 
 
+def test_a_time_budget_limits_each_refinement_solve_and_ends_the_refinement_once_spent():
+    """Issue 11, item 7: the budget's hook runs before each of the refinement's NLP solves. While
+    time remains it sets IPOPT's max_wall_time to what remains (only lowering a file's own), so a
+    round that starts late cannot run for the budget left when the refinement began (measured:
+    a 240 s budget ended at 358 s, a 111 s round started with nothing left); once spent it
+    returns False, the refinement ends on the mesh it has, and the skipped solve is recorded.
+    On p'' = u, -1 <= u <= 2 with the cost halving (the test above: one interval added per
+    round), a hook that allows two rounds ends at 13 intervals, where the undisturbed refinement
+    (the damaged case for the stop) goes on to more rounds."""
+    import dataclasses
+    import time
+
+    from planner.planning.budget import Budget
+
+    ocp = _double_integrator(u_upper=2.0)
+    guess = linear(np.zeros(2), np.array([1.0, 0.0]), 3.0, 1)
+    solver = OCPSolver(ocp, make_transcription("radau", 3, 3), SolverSettings(tolerance=1e-12))
+    coarse = solver.solve(guess, uniform_fractions(11))
+    asked: list[str] = []
+
+    def two_rounds(_solver, what: str) -> bool:
+        asked.append(what)
+        return len(asked) <= 2
+
+    stopped = solver.refine(coarse, 1e-9, cost_tolerance=1e-6, before_solve=two_rounds)
+    assert asked == [f"mesh refinement round {k} ({11 + k} intervals)" for k in (1, 2, 3)], asked
+    assert stopped.success and stopped.disc.N == 13
+    full = solver.refine(coarse, 1e-9, cost_tolerance=1e-6)
+    assert full.disc.N > 13 and full.T < stopped.T
+    budget = Budget(100.0)
+    assert budget.before_solve(solver, "a round")
+    assert 98.0 < solver.settings.options["max_wall_time"] <= 100.0
+    solver.settings = dataclasses.replace(solver.settings, options={"max_wall_time": 5.0})
+    assert budget.before_solve(solver, "a round") and solver.settings.options["max_wall_time"] == 5.0
+    spent = Budget(1e-3)
+    time.sleep(0.01)
+    assert not spent.before_solve(solver, "mesh refinement round 4") and spent.skipped == [
+        "mesh refinement round 4"
+    ]
+
+
 def test_refine_mesh_falls_back_to_the_transcriptions_degree_when_the_raised_re_solve_fails(monkeypatch):
     """``refine_mesh`` first re-solves the converged mesh at degree 7. When that re-solve fails
     (here it is given one IPOPT iteration: a real solver that really stops short), the rounds run

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -316,6 +316,7 @@ class OCPSolver:
         bound_tolerance: float | None = None,
         align_switches: bool = False,
         cost_tolerance: float | None = None,
+        before_solve: Callable[[OCPSolver, str], bool] | None = None,
     ) -> OCPSolution:
         """Split the intervals whose residual exceeds ``tolerance`` (or whose state overshoots its
         path bounds between nodes by more than ``bound_tolerance``) and re-solve warm-started,
@@ -345,14 +346,19 @@ class OCPSolver:
         lower the largest residual ends the refinement on the mesh before it: the residual has
         reached its floor, the NLP's own accuracy, which shorter intervals amplify (on Spong's
         Acrobot at 1e-7 N m, a plan started 1e-10 off its guess went from 1.04e-7 N m on 194
-        intervals to 1.2e-4 on 685 by splitting). The round stays on record in the steps."""
+        intervals to 1.2e-4 on 685 by splitting). The round stays on record in the steps.
+
+        ``before_solve(self, what)``, where given, is called before each of the refinement's NLP
+        solves (it may change :attr:`settings`, e.g. a wall-time limit for what remains of a
+        budget); when it returns False the refinement ends there, on the mesh it has."""
         order = order or getattr(self.transcription, "degree", 3)
+        may = before_solve or (lambda _solver, _what: True)
         steps = list(solution.steps)
         if self.ocp.phases:  # the OCP's own phases, kept as they are
             groups = solution.disc.groups
         else:
             groups = switch_phases(solution, self.ocp.u_lower, self.ocp.u_upper) if align_switches else None
-        if groups is not None and not self.ocp.phases:
+        if groups is not None and not self.ocp.phases and may(self, "the switch-aligned re-solve"):
             aligned = self.solve(
                 solution.as_guess("phases"), np.diff(solution.breaks), warm=True, groups=groups
             )
@@ -422,10 +428,14 @@ class OCPSolver:
             fractions = np.concatenate([np.full(n, hk / n) for hk, n in zip(h, pieces)])
             split = None if groups is None else np.repeat(groups, pieces)
             guess = solution.as_guess("refinement")
+            if not may(self, f"mesh refinement round {_round + 1} ({len(fractions)} intervals)"):
+                break
             refined = self.solve(guess, fractions, warm=True, groups=split)
             if not refined.success:  # the near-optimum settings can fail where a cold start does not
                 refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals (warm)".strip()
                 steps += refined.steps
+                if not may(self, f"the cold re-solve of refinement round {_round + 1}"):
+                    break  # the mesh before the round is kept
                 refined = self.solve(guess, fractions, groups=split)
             refined.steps[-1].label = f"{self.label} refinement {len(fractions)} intervals".strip()
             if not refined.success:

@@ -10,6 +10,7 @@ the problem file gives one (the test suite sets it, so a slow path fails fast wi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -73,6 +74,21 @@ class Budget:
         own = limited.solver.options.get("max_wall_time")
         limited.solver.options["max_wall_time"] = min(float(own), remaining) if own else remaining
         return limited
+
+    def before_solve(self, solver, what: str) -> bool:
+        """A hook for the solves of a loop (the mesh refinement's rounds): False (and ``what``
+        recorded as skipped) once the budget is spent; else ``solver``'s IPOPT ``max_wall_time``
+        is set to what remains, so each new NLP gets the budget left when it starts, not the one
+        left when the loop began."""
+        if not self.allows(what):
+            return False
+        if self.seconds is not None and solver.settings.name == "ipopt":
+            options = dict(solver.settings.options)
+            remaining = max(self.remaining, 1.0)
+            own = options.get("max_wall_time")  # the file's, or a limit set before: only lowered
+            options["max_wall_time"] = min(float(own), remaining) if own else remaining
+            solver.settings = dataclasses.replace(solver.settings, options=options)
+        return True
 
     def summary(self) -> dict | None:
         if self.seconds is None:

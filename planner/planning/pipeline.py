@@ -165,13 +165,16 @@ def plan(
         candidates.solver.settings = solver_settings(refine_problem, progress)
         if problem.transcription.mesh_refinement is not None and not budget.allows("mesh refinement"):
             refine_problem.transcription.mesh_refinement = None
-    planned = refine_verify(refine_problem, task, candidates.solver, candidates.best, log=say)
+    limit = budget.before_solve if budget.seconds is not None else None
+    planned = refine_verify(
+        refine_problem, task, candidates.solver, candidates.best, log=say, before_solve=limit
+    )
     independent = _independent_check(planned, problem, robot, say)
     former = _residual_refinement(refine_problem)
     fails = not (planned.solved and independent.get("ok"))
     if fails and former is not None and budget.allows("the fallback refinement"):
         say("refining again at the transcription's degree, by the residual alone ...")
-        again = refine_verify(former, task, candidates.solver, candidates.best, log=say)
+        again = refine_verify(former, task, candidates.solver, candidates.best, log=say, before_solve=limit)
         checked = _independent_check(again, problem, robot, say)
         first = len(candidates.best.steps)  # both refinements on record
         again.solution.steps = [*planned.solution.steps, *again.solution.steps[first:]]

@@ -93,6 +93,7 @@ def refine_mesh(
     tr: TranscriptionSpec,
     tolerance: float | None = None,
     bound_tolerance: float | None = None,
+    before_solve: Callable[[OCPSolver, str], bool] | None = None,
 ) -> OCPSolution:
     """Mesh refinement as the problem's transcription section asks (``tr.mesh_refinement`` set),
     with the local error order of the transcription (collocation: its degree; Hermite-Simpson: 3;
@@ -100,14 +101,16 @@ def refine_mesh(
 
     Collocation refines at ``mesh_refinement.degree`` (default: the transcription's, at least 7):
     the solution is first re-solved on its own mesh at that degree; if that re-solve fails, the
-    rounds refine at the transcription's own degree (the fallback)."""
+    rounds refine at the transcription's own degree (the fallback). ``before_solve``: see
+    :meth:`OCPSolver.refine` (here also before the re-solve at the raised degree)."""
     mr = tr.mesh_refinement
     order = tr.degree if tr.method in ("radau", "legendre") else (3 if tr.method == "hermite_simpson" else 4)
     tolerance = mr.tolerance if mr.tolerance is not None else tolerance
     if tolerance is None:
         raise ValueError("refine_mesh: the mesh refinement has no tolerance and none was given")
     degree = refinement_degree(tr)
-    if degree is not None and degree != tr.degree:
+    may = before_solve or (lambda _solver, _what: True)
+    if degree is not None and degree != tr.degree and may(solver, f"the re-solve at degree {degree}"):
         raised = solver.with_transcription(make_transcription(tr.method, degree, tr.rk4_steps))
         fractions = np.diff(solution.breaks) / solution.T
         lifted = raised.solve(solution.as_guess("refinement degree"), fractions, warm=True)
@@ -127,6 +130,7 @@ def refine_mesh(
         bound_tolerance=bound_tolerance,
         align_switches=mr.align_switches,
         cost_tolerance=mr.cost_tolerance,
+        before_solve=before_solve,
     )
 
 
@@ -171,14 +175,16 @@ def refine_verify(
     *,
     trajectory_of: TrajectoryOf = make_trajectory,
     log: Callable[[str], None] = lambda _msg: None,
+    before_solve: Callable[[OCPSolver, str], bool] | None = None,
 ) -> Planned:
-    """Refine a converged solution's mesh (when the problem asks), then verify it."""
+    """Refine a converged solution's mesh (when the problem asks), then verify it.
+    ``before_solve``: see :meth:`OCPSolver.refine`."""
     tr = problem.transcription
     if solution.success and tr.mesh_refinement is not None:
         tolerance = residual_tolerance(task, tr.mesh_refinement.tolerance)
         log(f"mesh refinement to {tolerance:g} N m ...")
         bounds = problem.outputs.verification.bounds  # the state may not overshoot its bounds between nodes
-        solution = refine_mesh(solver, solution, tr, tolerance, bounds)
+        solution = refine_mesh(solver, solution, tr, tolerance, bounds, before_solve)
         degree = getattr(solution.disc.method, "degree", None)
         of = f" of degree {degree}" if degree is not None else ""
         log(f"  {solution.disc.N} intervals{of}, T = {solution.T:.6g} s")
