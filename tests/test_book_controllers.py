@@ -5,7 +5,10 @@ printed results."""
 
 from __future__ import annotations
 
+import copy
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -314,7 +317,7 @@ def test_partition_swing_up_on_a_three_link_arm_of_other_masses():
     assert min(abs(f) for f in denominators) == pytest.approx(0.005, abs=5e-4)
 
 
-ROOT = __import__("pathlib").Path(__file__).parents[1]
+ROOT = Path(__file__).parents[1]
 
 
 @pytest.mark.parametrize("case", [1, 2])
@@ -358,7 +361,7 @@ def test_two_stage_without_its_gains_or_with_gains_of_another_arm_exits_2(tmp_pa
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "verify.two_stage" in err, err
-    other = {**data, "robot": {"name": "book_four_link_passive3"}}
+    other = {**copy.deepcopy(data), "robot": {"name": "book_four_link_passive3"}}
     del other["verify"]["two_stage"]["break_joint"]  # (else the break joint is refused first)
     path = tmp_path / "other.yaml"
     path.write_text(yaml.safe_dump(other))
@@ -387,7 +390,7 @@ def test_book_3_4_case_1_sampled_at_1_khz_never_leaves_stage_1(tmp_path, capsys)
     path.write_text(yaml.safe_dump(data))
     assert main(["verify", str(path), "--quiet", "--out", str(tmp_path / "out")]) == 1
     capsys.readouterr()
-    (run,) = __import__("json").loads((tmp_path / "out" / "verify.json").read_text())["runs"]
+    (run,) = json.loads((tmp_path / "out" / "verify.json").read_text())["runs"]
     assert run["mode_switches"] == [] and not run["success"], run
     csv = np.genfromtxt(tmp_path / "out" / "closed_loop_two_stage.csv", delimiter=",", names=True)
     late = csv[csv["t"] >= 10.0]
@@ -396,6 +399,6 @@ def test_book_3_4_case_1_sampled_at_1_khz_never_leaves_stage_1(tmp_path, capsys)
     data["verify"]["two_stage"]["rho_fold"] = [1e-2, 5e-2]
     path.write_text(yaml.safe_dump(data))
     assert main(["verify", str(path), "--quiet", "--out", str(tmp_path / "wide")]) == 1
-    (run,) = __import__("json").loads((tmp_path / "wide" / "verify.json").read_text())["runs"]
+    (run,) = json.loads((tmp_path / "wide" / "verify.json").read_text())["runs"]
     assert [mode for _, mode in run["mode_switches"]] == ["swing_up"], run["mode_switches"]
     assert run["mode_switches"][0][0] == pytest.approx(6.841, abs=1e-9)
