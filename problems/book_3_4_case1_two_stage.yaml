@@ -8,9 +8,10 @@ description: >
   balance at about 22 s; in our closed loop stage 2 starts at 18.1 s (stage 1 is linear, so this
   follows from gamma_k and rho_1k, rho_2k) and the attractive area is not reached
   (models/README.md). The file is for `planner verify`: its objective (minimum effort in the
-  book's 22 s, no torque limit: the book sets none) only makes it a valid problem, and `planner
-  solve` of it does not verify (measured once: 60 intervals over 22 s leave a passive residual
-  of 935 N m that the refinement does not lower within a 240 s budget).
+  book's 22 s, no torque limit: the book sets none) only makes it a valid problem. `planner solve`
+  of it did not verify on the former default of 60 intervals (a passive residual of 935 N m that
+  the refinement did not lower within a 240 s budget); on the mesh now derived from the horizon
+  (20 intervals per period of the arm) it is not measured, and the suite does not plan it.
 source: book section 3.4, Table 3.4, case 1 (gains, thresholds and X(0) as printed)
 robot:
   name: book_four_link_passive1

@@ -8,8 +8,8 @@ description: >
   balance at about 16 s; stage 1 is linear, and with gamma_4 = 0.41 joint 4 needs 51.7 s to come
   within rho_1k, rho_2k of rest (models/README.md), so the study runs 60 s. The file is for
   `planner verify`: its objective (minimum effort in the book's 16 s, no torque limit: the book
-  sets none) only makes it a valid problem; `planner solve` of it is not planned by the suite
-  (case 1's does not verify).
+  sets none) only makes it a valid problem; the suite does not plan it (case 1's did not
+  verify on the former default mesh).
 source: book section 3.4, Table 3.4, case 2 (gains, thresholds and X(0) as printed)
 robot:
   name: book_four_link_passive3

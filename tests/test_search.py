@@ -840,3 +840,29 @@ def test_the_coarse_nlp_scaled_by_the_robot_converges_where_the_raw_one_does_not
     assert record.transcription.endswith("scaled by the robot")
     assert counts["none"] == (0, 1200), counts
     assert counts["robot"][0] == 5 and counts["robot"][1] < 0.5 * 1200, counts
+
+
+def test_a_fixed_horizon_gets_intervals_for_its_periods_unless_the_file_gives_them():
+    """Issue 11, item 3: a fixed horizon of several of the robot's periods gets at least 20 fine
+    intervals per period of its slowest oscillation about the initial state. Spong's Acrobot at
+    minimum effort over 20 s (7.1 periods of 2.81 s) gets 143 (on the default 60 the plan had cost
+    1362 and a passive residual of 261 N m it never lost; on 143 it is solved, measured once at
+    cost 146.68). Unchanged (the damaged inputs): the intervals given in the file, a free
+    horizon, a horizon of under three periods, and an arm that nothing restores (the horizontal
+    PAA)."""
+    from planner.planning.pipeline import horizon_intervals
+
+    fixed = MINIMAL.replace("time: 1.0, effort: 1.0e-3", "effort: 1.0").replace("T: free", "T: 20.0")
+    problem, task = _task(fixed)
+    said: list[str] = []
+    assert horizon_intervals(problem, task, said.append).transcription.intervals == 143
+    assert said == ["transcription: 143 intervals, 20 per period of 2.81 s over T = 20 s"]
+    assert problem.transcription.intervals == 60  # the caller's problem is not changed
+    given, task = _task(fixed + "transcription: {intervals: 80}\n")
+    assert horizon_intervals(given, task) is given
+    free, task = _task(MINIMAL)
+    assert horizon_intervals(free, task) is free
+    short, task = _task(fixed.replace("T: 20.0", "T: 8.0"))
+    assert horizon_intervals(short, task).transcription.intervals == 60
+    planar, task = _task(PAA_TO_POINT)
+    assert horizon_intervals(planar, task) is planar

@@ -38,6 +38,39 @@ from .steps import Planned, ocp_solver, refine_verify, refinement_degree, solver
 Log = Callable[[str], None]
 
 
+INTERVALS_PER_PERIOD = 20
+"""Fine intervals per period of the robot's slowest oscillation that a fixed horizon gets by default
+(:func:`horizon_intervals`)."""
+
+
+def horizon_intervals(problem: Problem, task, say: Callable[[str], None] = lambda _msg: None) -> Problem:
+    """The problem, with ``transcription.intervals`` scaled to a fixed horizon when the file does not
+    set it: at least :data:`INTERVALS_PER_PERIOD` per period of the robot's slowest oscillation about
+    the initial state (the default 60 intervals otherwise). A swing-up of Spong's Acrobot at minimum
+    effort over 20 s (7.1 periods of 2.81 s) converged on 60 intervals to a plan of cost 1362 whose
+    passive residual stayed at 261 N m through the refinement; on 143 it is solved. Unchanged: a
+    free horizon (its length is not known yet), an arm that nothing restores (no period), or a file
+    that gives the intervals."""
+    tr, T = problem.transcription, task.ocp.T
+    if T is None or "intervals" in tr.model_fields_set:
+        return problem
+    omega = task.robot.slowest_frequency(np.asarray(task.x0_guess[: task.robot.nq], dtype=float))
+    if omega is None:
+        return problem
+    period = 2 * np.pi / omega
+    wanted = int(np.ceil(INTERVALS_PER_PERIOD * float(T) / period))
+    if wanted <= tr.intervals:
+        return problem
+    wanted = min(wanted, 20000)
+    say(
+        f"transcription: {wanted} intervals, {INTERVALS_PER_PERIOD} per period of {period:.3g} s "
+        f"over T = {T:g} s"
+    )
+    scaled = problem.model_copy(deep=True)
+    scaled.transcription.intervals = wanted
+    return scaled
+
+
 WARM_ITERATIONS = 500
 """Iteration limit of the warm solve from a screened guess (a converged coarse solution). Those
 took 4-371 iterations on the shipped problems (4.2, 4.3, 4.4, Spong); one of acrobot_large's kept basins
@@ -108,6 +141,7 @@ def plan(
     robot = robot or load_robot(problem)
     task = build_ocp(problem, robot)
     transcription_of(problem.transcription)  # a bad transcription fails before any guess is made
+    problem = horizon_intervals(problem, task, say)
     types = guess_types(problem)
     schedule = continuation_schedule(problem)
     perturb = _perturbation(problem)
