@@ -51,7 +51,8 @@ class Scales:
         }
 
 
-def _period(robot: Robot, q0: np.ndarray) -> float | None:
+def oscillation_period(robot: Robot, q0: np.ndarray) -> float | None:
+    """The slowest small-oscillation period about ``q0`` [s]; None when nothing restores the arm."""
     omega = robot.slowest_frequency(q0)
     return None if omega is None else float(2 * math.pi / omega)
 
@@ -78,7 +79,7 @@ def robot_scales(task: TaskOCP, *, samples: int = 256, seed: int = 0) -> Scales:
     torque = np.where(np.isfinite(limits), limits, np.maximum(holding, 1e-3))
     zero = np.zeros(robot.nv)
     energy = max(0.0, robot.energy(qT, zero) - robot.energy(q0, zero))
-    period = _period(robot, q0)
+    period = oscillation_period(robot, q0)
     # a bang-bang move of the heaviest inertia through the largest joint distance
     inertia = float(np.max(np.linalg.eigvalsh(robot.mass_matrix_numeric(q0))))
     distance = float(np.max(np.abs(qT - q0), initial=0.0))
@@ -90,4 +91,4 @@ def robot_scales(task: TaskOCP, *, samples: int = 256, seed: int = 0) -> Scales:
     return Scales(period, holding, torque, float(energy), float(horizon))
 
 
-__all__ = ["Scales", "robot_scales"]
+__all__ = ["Scales", "oscillation_period", "robot_scales"]

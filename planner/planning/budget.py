@@ -70,10 +70,15 @@ class Budget:
         if self.seconds is None or problem.solver.name != "ipopt":
             return problem
         limited = problem.model_copy(deep=True)
-        remaining = max(self.remaining, 1.0)
-        own = limited.solver.options.get("max_wall_time")
-        limited.solver.options["max_wall_time"] = min(float(own), remaining) if own else remaining
+        limited.solver.options = self._capped(limited.solver.options)
         return limited
+
+    def _capped(self, options: dict) -> dict:
+        """``options`` with IPOPT's ``max_wall_time`` at most the remaining budget (at least 1 s):
+        a lower limit already there (the file's, or one set before) is kept."""
+        remaining = max(self.remaining, 1.0)
+        own = options.get("max_wall_time")
+        return {**options, "max_wall_time": min(float(own), remaining) if own else remaining}
 
     def before_solve(self, solver, what: str) -> bool:
         """A hook for the solves of a loop (the mesh refinement's rounds): False (and ``what``
@@ -83,10 +88,7 @@ class Budget:
         if not self.allows(what):
             return False
         if self.seconds is not None and solver.settings.name == "ipopt":
-            options = dict(solver.settings.options)
-            remaining = max(self.remaining, 1.0)
-            own = options.get("max_wall_time")  # the file's, or a limit set before: only lowered
-            options["max_wall_time"] = min(float(own), remaining) if own else remaining
+            options = self._capped(solver.settings.options)
             solver.settings = dataclasses.replace(solver.settings, options=options)
         return True
 

@@ -22,6 +22,7 @@ from ..checking import check
 from ..errors import PlannerError
 from ..guesses import PROVIDERS, GuessRequest, guess_types, linear_guess
 from ..guesses.base import perturbed
+from ..guesses.scales import oscillation_period
 from ..ocp.guess import Guess
 from ..ocp.solve import OCPSolution, OCPSolver, Schedule, uniform_fractions
 from ..problem import Problem
@@ -54,10 +55,9 @@ def horizon_intervals(problem: Problem, task, say: Callable[[str], None] = lambd
     tr, T = problem.transcription, task.ocp.T
     if T is None or "intervals" in tr.model_fields_set:
         return problem
-    omega = task.robot.slowest_frequency(np.asarray(task.x0_guess[: task.robot.nq], dtype=float))
-    if omega is None:
+    period = oscillation_period(task.robot, np.asarray(task.x0_guess[: task.robot.nq], dtype=float))
+    if period is None:
         return problem
-    period = 2 * np.pi / omega
     wanted = int(np.ceil(INTERVALS_PER_PERIOD * float(T) / period))
     if wanted <= tr.intervals:
         return problem
@@ -199,16 +199,17 @@ def plan(
         candidates.solver.settings = solver_settings(refine_problem, progress)
         if problem.transcription.mesh_refinement is not None and not budget.allows("mesh refinement"):
             refine_problem.transcription.mesh_refinement = None
-    limit = budget.before_solve if budget.seconds is not None else None
     planned = refine_verify(
-        refine_problem, task, candidates.solver, candidates.best, log=say, before_solve=limit
+        refine_problem, task, candidates.solver, candidates.best, log=say, before_solve=budget.before_solve
     )
     independent = _independent_check(planned, problem, robot, say)
     former = _residual_refinement(refine_problem)
     fails = not (planned.solved and independent.get("ok"))
     if fails and former is not None and budget.allows("the fallback refinement"):
         say("refining again at the transcription's degree, by the residual alone ...")
-        again = refine_verify(former, task, candidates.solver, candidates.best, log=say, before_solve=limit)
+        again = refine_verify(
+            former, task, candidates.solver, candidates.best, log=say, before_solve=budget.before_solve
+        )
         checked = _independent_check(again, problem, robot, say)
         first = len(candidates.best.steps)  # both refinements on record
         again.solution.steps = [*planned.solution.steps, *again.solution.steps[first:]]
