@@ -439,6 +439,26 @@ class SceneSpec(StrictModel):
     links: dict[str, LinkGeometrySpec] = Field(
         default_factory=dict, description="per-link geometry by link name"
     )
+    self_collision: bool | list[list[str]] = Field(
+        False,
+        description="links kept apart from each other by scene.margin: true for every pair of links "
+        "that no joint connects directly, or a list of [link, link] pairs; off by default (a planar "
+        "arm's links usually move in planes of their own) [-]",
+    )
+
+    @field_validator("self_collision")
+    @classmethod
+    def _pairs(cls, value):
+        if isinstance(value, list):
+            for pair in value:
+                if len(pair) != 2 or pair[0] == pair[1]:
+                    raise ValueError(f"each pair names two different links, got {pair}")
+        return value
+
+    @property
+    def active(self) -> bool:
+        """True when the scene constrains anything: obstacles or self-collision."""
+        return bool(self.obstacles) or bool(self.self_collision)
 
     def obstacle_label(self, i: int) -> str:
         """How messages name obstacle i: its field path, type and name."""

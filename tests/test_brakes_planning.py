@@ -100,6 +100,30 @@ def test_a_held_brake_locks_its_joint_with_the_lock_torque():
         assert float(task.brake_torque(np.r_[q, v], np.r_[u, tau_b, 0.0])) == pytest.approx(tau_b, abs=1e-12)
 
 
+def test_between_nodes_a_brake_may_put_in_half_the_power_the_check_accepts():
+    """Claim: the brake's dissipation constraint allows, between collocation points, 5e-7 x the
+    peak power (brake limit x the joint's largest speed) [W] divided by the brake's limit (its
+    units), half of the check's default brake-power tolerance; a two-brake arm's peak is the
+    larger of its brakes'. The clearance allows half the margin. Damaged (the speeds of the
+    wrong joint), the allowance differs."""
+    from planner.checking import Tolerances
+    from planner.tasks.brakes import BETWEEN_POWER
+    from planner.tasks.obstacles import BETWEEN_MARGIN
+
+    assert BETWEEN_POWER == pytest.approx(0.5 * Tolerances().brake_power, rel=1e-12)
+    p = Problem.from_text(NO_SCENE)
+    task = build_ocp(p, load_robot(p))
+    brake = next(c for c in task.ocp.path if c.name == "brake")
+    x = np.array([[0.0, 0.0, 3.0, -0.5], [0.0, 0.0, -1.0, 0.25]])  # q1, q2, v1, v2
+    assert brake.between(x, np.zeros((2, 1))) == pytest.approx([BETWEEN_POWER * 2.0 * 0.5 / 2.0], rel=1e-12)
+    assert brake.between(x[:, [0, 1, 3, 2]], np.zeros((2, 1)))[0] != pytest.approx(BETWEEN_POWER * 0.5)
+    scene = Problem.from_text(
+        NO_SCENE + "scene: {margin: 0.02, obstacles: [{type: circle, center: [1, 1], radius: 0.1}]}"
+    )
+    clearance = next(c for c in build_ocp(scene, load_robot(scene)).ocp.path if c.name == "clearance")
+    assert clearance.between(x, np.zeros((2, 2))).tolist() == [BETWEEN_MARGIN * 0.02] * 2
+
+
 def test_modes_become_phase_bounds():
     """Claim: task.modes [P, A, P] gives three phases: P fixes tau_b = h = 0; A fixes tau_b = 0,
     h = 1 and v2 = 0 where it starts; no other bound. Without modes the hold is 0 everywhere."""

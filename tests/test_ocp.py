@@ -15,6 +15,7 @@ import pytest
 
 from planner.ocp import OCP, SolverSettings, make_transcription
 from planner.ocp.guess import linear
+from planner.ocp.problem import Constraint
 from planner.ocp.solve import OCPSolver, Schedule, uniform_fractions
 
 METHODS = [("radau", 3), ("radau", 5), ("legendre", 3), ("hermite_simpson", 3), ("multiple_shooting", 3)]
@@ -345,3 +346,57 @@ def test_ipopt_factorizes_on_one_blas_thread_unless_the_user_chose(user_threads)
     probe = json.loads(out.stdout.strip().splitlines()[-1])
     assert len(probe["mapped"]) == 1 and re.search(r"\.so\.\d+$", probe["mapped"][0]), probe
     assert probe["threads"] == (1 if user_threads is None else int(user_threads)), probe
+
+
+def _around_a_disc(between) -> OCP:
+    """A point mass p'' = u in the plane from (-1, 0) to (1, 0) at rest in T = 2 s at minimum
+    effort, kept out of the unit-half disc |p| >= 0.5 (a path constraint, ``between`` as given):
+    the optimum runs along the disc's edge, and the polynomial between two nodes on that arc cuts
+    the corner into the disc."""
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[2:], u)])
+    gap = ca.Function("gap", [x, u], [ca.norm_2(x[:2]) - 0.5])
+    return OCP(
+        dynamics=f,
+        x_lower=-np.inf,
+        x_upper=np.inf,
+        u_lower=-np.inf,
+        u_upper=np.inf,
+        x0_lower=[-1, 0, 0, 0],
+        x0_upper=[-1, 0, 0, 0],
+        xT_lower=[1, 0, 0, 0],
+        xT_upper=[1, 0, 0, 0],
+        running_costs={"effort": ca.Function("L", [x, u], [ca.sumsqr(u)])},
+        weights={"effort": 1.0},
+        T=2.0,
+        path=[Constraint(gap, 0.0, np.inf, "gap", between)],
+    )
+
+
+def test_the_refinement_splits_where_a_path_constraint_is_violated_between_nodes():
+    """Claim: on 6 intervals the path between the nodes enters the disc by more than the 20 um
+    that the constraint allows (at least 5x); the refinement (with no residual to refine for)
+    splits until no interval enters it by more than 20 um, measured apart from the solver on
+    4001 samples of the refined path. Damaged (the same constraint without ``between``), the
+    refinement keeps the 6 intervals and an entry above 0.1 mm."""
+
+    def allowed(_x, g):
+        return np.full(g.shape[1], 2e-5)
+
+    guess = linear([-1, 0.01, 0, 0], [1, 0.01, 0, 0], 2.0, 2)
+    entries = {}
+    for label, between in (("checked", allowed), ("damaged", None)):
+        solver = OCPSolver(_around_a_disc(between), make_transcription("radau", 3), SolverSettings())
+        coarse = solver.solve(guess, uniform_fractions(6))
+        assert coarse.success
+        refined = solver.refine(coarse, 1.0)
+        t = np.linspace(0.0, 2.0, 4001)
+        p = refined.state_pp()(t)[:, :2]
+        entries[label] = (refined.disc.N, 0.5 - np.min(np.linalg.norm(p, axis=1)))
+        if label == "checked":
+            assert solver.interval_path_violations(coarse).max() > 5.0
+            assert solver.interval_path_violations(refined).max() <= 1.0
+    N, entry = entries["checked"]
+    assert N > 6 and entry <= 2e-5
+    N, entry = entries["damaged"]
+    assert N == 6 and entry > 1e-4

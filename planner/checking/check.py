@@ -368,10 +368,10 @@ def check(
     items += _limits(problem, robot, s, t_all, q_all, v_limits, hold, tol.limits)
     if brakes is not None:
         items += _brake_items(brakes, s, tol)
-    if problem.scene.obstacles:
+    if problem.scene.active:
         items.append(_clearance(problem, robot, t_all, q_all, tol.clearance))
     else:
-        notes.append("clearance: the problem has no obstacles")
+        notes.append("clearance: the problem has no obstacles and no self-collision pairs")
     if problem.objective.energy > 0:
         notes.append(
             "path constraint 'power' (energy objective) binds the OCP's slack controls: not in a file"

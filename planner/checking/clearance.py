@@ -1,5 +1,6 @@
-"""The clearance item of the check: every link capsule against every obstacle, at every sample
-and midway between samples, computed apart from the planner.
+"""The clearance item of the check: every link capsule against every obstacle, and the pairs of
+``scene.self_collision`` against each other, at every sample and midway between samples,
+computed apart from the planner.
 
 The planner's constraint (:mod:`planner.tasks.obstacles`) is CasADi arithmetic on the bridge's
 frame placements; here the same capsules (:func:`planner.tasks.obstacles.scene_of`: which links,
@@ -62,4 +63,31 @@ def clearances(problem: Problem, robot: Robot, q: np.ndarray) -> tuple[np.ndarra
             else:
                 points = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
                 out[:, col] = np.min(_point_distance_3d(points, o), axis=1) - c.radius
-    return out, pair_labels(problem, scene)
+    self_columns = [_self_clearance(ends, capsules, plane, i, j) for i, j in scene.self_pairs]
+    return np.hstack([out, *[c[:, None] for c in self_columns]]), pair_labels(problem, scene)
+
+
+def _point_segment_3d(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of points (n, k, 3) to the segments [a, b] (n, 3), one segment per row."""
+    d = (b - a)[:, None, :]
+    t = np.clip(
+        np.sum((points - a[:, None, :]) * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-300), 0, 1
+    )
+    return np.linalg.norm(points - (a[:, None, :] + t[..., None] * d), axis=-1)
+
+
+def _self_clearance(ends: np.ndarray, capsules, plane, i: int, j: int) -> np.ndarray:
+    """Clearance [m] between capsules i and j at every configuration: GEOS's distance of their
+    axes in the robot's plane (zero where they cross), or in 3-D the least exact distance of 201
+    points along each axis to the other axis."""
+    radii = capsules[i].radius + capsules[j].radius
+    if plane is not None:
+        axes = [shapely.linestrings(ends[:, c][:, :, list(plane)]) for c in (i, j)]
+        return shapely.distance(axes[0], axes[1]) - radii
+    s = np.linspace(0.0, 1.0, AXIS_POINTS)[None, :, None]
+    gaps = []
+    for one, other in ((i, j), (j, i)):
+        a, b = ends[:, one, 0], ends[:, one, 1]
+        points = a[:, None, :] + s * (b - a)[:, None, :]
+        gaps.append(np.min(_point_segment_3d(points, ends[:, other, 0], ends[:, other, 1]), axis=1))
+    return np.minimum(*gaps) - radii

@@ -38,7 +38,7 @@ def guess_types(problem: Problem) -> list[str]:
             return ["random"]
         if problem.task.kind == "swing_up":
             return ["rewinding"]
-        return ["free_path"] if problem.scene.obstacles else ["linear"]
+        return ["free_path"] if problem.scene.active else ["linear"]
     return list(kind) if isinstance(kind, list) else [kind]
 
 

@@ -8,7 +8,9 @@ the boundary configurations, clipped to the position limits, each joined to its 
 neighbours; Dijkstra's shortest path from scipy, its edges checked only once they are on the
 path, and dropped when they collide), shortened greedily, then traversed at constant speed over
 the horizon guess at zero torque. Where the straight line is free the guess is the straight line
-itself, so that obstacles off the way change nothing. A configuration is free when every
+itself, so that obstacles off the way change nothing. A final angle fixed modulo 2 pi
+(``wrap: true``) may be reached at its value or 2 pi either side, whichever the path reaches
+first (a joint may only get round one way). A configuration is free when every
 link capsule keeps ``initial_guess.free_path.clearance`` x ``scene.margin`` from every obstacle
 (the planner's own signed distances, :func:`planner.tasks.obstacles.clearance_function`); an
 edge is checked at steps that move no link point by more than the margin.
@@ -17,6 +19,8 @@ The dynamics are not considered: the path is where the NLP starts, not a plan.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import casadi as ca
 import numpy as np
@@ -77,19 +81,21 @@ def free_waypoints(request: GuessRequest, scene: Scene | None = None) -> np.ndar
     spec = request.problem.initial_guess.free_path
     task = request.task
     nq = task.robot.nq
-    q0, qT = task.x0_guess[:nq], task.xT_guess[:nq]
-    test = _Free(request, scene or scene_of(request.problem, task.robot))
-    if test.edge_free(q0, qT):
-        return np.array([q0, qT])
+    q0 = task.x0_guess[:nq]
     lower, upper = task.x_bounds[0][:nq], task.x_bounds[1][:nq]
-    lo = np.maximum(np.minimum(q0, qT) - np.pi, lower)
-    hi = np.minimum(np.maximum(q0, qT) + np.pi, upper)
+    goals = _goals(task, nq, lower, upper)
+    test = _Free(request, scene or scene_of(request.problem, task.robot))
+    for qT in sorted(goals, key=lambda g: float(np.linalg.norm(g - q0))):
+        if test.edge_free(q0, qT):
+            return np.array([q0, qT])
+    lo = np.maximum(np.minimum(q0, goals.min(axis=0)) - np.pi, lower)
+    hi = np.minimum(np.maximum(q0, goals.max(axis=0)) + np.pi, upper)
     rng = np.random.default_rng(spec.seed)
-    nodes = np.array([q0, qT])
+    nodes = np.vstack([q0, goals])
     for round_ in range(spec.rounds):
         batch = rng.uniform(lo, hi, size=(spec.samples * nq, nq))
         nodes = np.vstack([nodes, batch[test.free(batch)]])
-        path = _search(nodes, test, spec.neighbours)
+        path = _search(nodes, test, spec.neighbours, len(goals))
         if path is not None:
             path = _shorten(path, test)
             request.log(
@@ -104,8 +110,24 @@ def free_waypoints(request: GuessRequest, scene: Scene | None = None) -> np.ndar
     )
 
 
-def _search(nodes: np.ndarray, test: _Free, k: int) -> np.ndarray | None:
-    """Lazy shortest path from node 0 to node 1 on the k-nearest-neighbour graph."""
+def _goals(task: TaskOCP, nq: int, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The final configurations the path may end at (rows): the final guess, and for each joint
+    whose final angle is fixed modulo 2 pi (``wrap: true``) also that angle 2 pi either side,
+    within the position limits (a wrapped goal may be reachable only the other way round)."""
+    qT = np.asarray(task.xT_guess[:nq], dtype=float)
+    wrapped = [i for i, e in enumerate(task.final[:nq]) if e.wrap][:3]  # at most 27 goals
+    out = []
+    for shift in itertools.product((0.0, -2 * np.pi, 2 * np.pi), repeat=len(wrapped)):
+        g = qT.copy()
+        g[wrapped] += shift
+        if np.all(g >= lower) and np.all(g <= upper):
+            out.append(g)
+    return np.array(out)
+
+
+def _search(nodes: np.ndarray, test: _Free, k: int, goals: int = 1) -> np.ndarray | None:
+    """Lazy shortest path from node 0 to the nearest of nodes 1 .. ``goals`` on the
+    k-nearest-neighbour graph."""
     n = len(nodes)
     k = min(k, n - 1)
     dist, idx = cKDTree(nodes).query(nodes, k + 1)
@@ -125,10 +147,11 @@ def _search(nodes: np.ndarray, test: _Free, k: int) -> np.ndarray | None:
         b = [j for _, j in keys] + [i for i, _ in keys]
         w = [edges[key] for key in keys] * 2
         graph = csr_matrix((w, (a, b)), shape=(n, n))
-        _, previous = dijkstra(graph, indices=0, return_predecessors=True)
-        if previous[1] < 0:
+        distance, previous = dijkstra(graph, indices=0, return_predecessors=True)
+        end = 1 + int(np.argmin(distance[1 : 1 + goals]))
+        if not np.isfinite(distance[end]):
             return None
-        chain = [1]
+        chain = [end]
         while chain[-1] != 0:
             chain.append(int(previous[chain[-1]]))
         chain.reverse()
@@ -184,6 +207,6 @@ def provide(request: GuessRequest) -> Provided:
     if scene is None:
         return Provided([linear_guess(request.task)])
     waypoints = free_waypoints(request, scene)
-    if len(waypoints) == 2:
+    if len(waypoints) == 2 and np.array_equal(waypoints[1], request.task.xT_guess[: len(waypoints[1])]):
         return Provided([linear_guess(request.task)])
     return Provided([path_guess(request.task, waypoints)])

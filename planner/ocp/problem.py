@@ -15,6 +15,7 @@ Everything is a CasADi function or a NumPy array: the OCP knows nothing of robot
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -29,6 +30,13 @@ class Constraint:
     lower: np.ndarray
     upper: np.ndarray
     name: str = ""
+    between: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    """For a path constraint: ``between(x, g)`` -> the violation of the bounds allowed between
+    collocation points (> 0, one per component), from the state ``x`` (samples x nx) and the
+    constraint's values ``g`` (samples x size) on dense samples of a solution. The transcription
+    holds the bounds at its nodes only; the mesh refinement splits the intervals where the
+    polynomial between them violates them by more (:meth:`planner.ocp.OCPSolver.refine`). None:
+    not checked between nodes."""
 
     def __post_init__(self) -> None:
         n = self.function.size1_out(0)

@@ -269,6 +269,28 @@ class OCPSolver:
         over = np.maximum(x - upper[bounded], lower[bounded] - x)
         return np.maximum(over.max(axis=1), 0.0).reshape(-1, samples).max(axis=1)
 
+    def interval_path_violations(self, solution: OCPSolution, samples: int = 20) -> np.ndarray:
+        """Largest violation of the path constraints' bounds in each interval, in units of what
+        each constraint allows between nodes (:attr:`~planner.ocp.problem.Constraint.between`;
+        > 1: more than it allows), on ``samples`` evenly spaced points from its start; zeros
+        where no constraint says."""
+        checked = [c for c in self.ocp.path if c.between is not None]
+        N = solution.disc.N
+        if not checked:
+            return np.zeros(N)
+        breaks = solution.breaks
+        s = np.arange(samples) / samples
+        t = (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
+        x = solution.state_pp()(t)
+        u = np.repeat(solution.controls, samples, axis=0)
+        worst = np.zeros(len(t))
+        for c in checked:
+            g = np.asarray(c.function.map(len(t))(x.T, u.T), dtype=float).T  # samples x size
+            over = np.maximum(np.maximum(g - c.upper, c.lower - g), 0.0)
+            allowed = np.asarray(c.between(x, g), dtype=float).reshape(-1)
+            worst = np.maximum(worst, np.max(over / allowed, axis=1, initial=0.0))
+        return worst.reshape(N, samples).max(axis=1)
+
     def interval_residuals(self, solution: OCPSolution, samples: int = 20) -> np.ndarray:
         """Largest |residual| in each interval, on ``samples`` evenly spaced points from its start."""
         ocp = self.ocp
@@ -319,7 +341,9 @@ class OCPSolver:
         before_solve: Callable[[OCPSolver, str], bool] | None = None,
     ) -> OCPSolution:
         """Split the intervals whose residual exceeds ``tolerance`` (or whose state overshoots its
-        path bounds between nodes by more than ``bound_tolerance``) and re-solve warm-started,
+        path bounds between nodes by more than ``bound_tolerance``, or where a path constraint
+        with :attr:`~planner.ocp.problem.Constraint.between` is violated between nodes by more
+        than it allows: a capsule's clearance, a brake's power) and re-solve warm-started,
         until the tolerances hold (or the limits are reached). Each interval with error e is
         split into ceil((e / tolerance)^(1/order)) pieces (at most 8 per round).
 
@@ -374,17 +398,21 @@ class OCPSolver:
 
         def scaled_errors(solution: OCPSolution) -> tuple[np.ndarray, bool]:
             """Per interval, the residual in units of ``tolerance``, or a bound overshoot in units
-            of ``bound_tolerance`` where larger (> 1: split), and whether any interval overshoots;
-            the step records the residual."""
+            of ``bound_tolerance``, or a path constraint's violation in units of what it allows
+            between nodes, where larger (> 1: split), and whether any interval overshoots or
+            violates; the step records the residual."""
             residuals = self.interval_residuals(solution, samples)
             solution.steps[-1].max_residual = float(residuals.max(initial=0.0))
             ratio = residuals / tolerance
-            if bound_tolerance is None:
-                return ratio, False
-            overshoot = self.interval_bound_violations(solution, samples) / bound_tolerance
+            overshoot = self.interval_path_violations(solution, samples)
+            if bound_tolerance is not None:
+                overshoot = np.maximum(
+                    overshoot, self.interval_bound_violations(solution, samples) / bound_tolerance
+                )
             return np.maximum(ratio, overshoot), bool((overshoot > 1.0).any())
 
         errors, overshoot = scaled_errors(solution)
+        stalls = 0
         halving = cost_tolerance is not None
         halving_limit = min(max_intervals, 4 * solution.disc.N)
         for _round in range(max_rounds):
@@ -455,8 +483,13 @@ class OCPSolver:
                 # rounds only grow the mesh. The mesh before the round is kept.
                 refined.steps[-1].label += f" (residual not lower: kept {solution.disc.N} intervals)"
                 break
+            stalled = overshoot and refined_overshoot and refined_errors.max() >= errors.max()
+            stalls = stalls + 1 if stalled else 0
             solution, groups, errors, overshoot = refined, split, refined_errors, refined_overshoot
             solution.steps = steps
+            if stalls >= 2:  # split twice for a violation between nodes that did not go down
+                refined.steps[-1].label += " (violation between nodes not lower twice)"
+                break
         solution.steps = steps
         return solution
 

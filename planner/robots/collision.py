@@ -158,6 +158,8 @@ def link_capsules(
             )
             and _owner(model, k, primary) == fid
         ]
+        if ends and all(np.linalg.norm(_origin_in(model, fid, k)) <= 1e-12 for k in ends):
+            continue  # a connector of no length (a flexible joint's rotor): a point, no capsule
         ends = [k for k in ends if np.linalg.norm(_origin_in(model, fid, k)) > 1e-12]
         if not ends and bare is not None:
             bare.append(name)
@@ -170,6 +172,34 @@ def link_capsules(
         for k in ends:
             capsules.append(Capsule(name, (fid, k), np.zeros((2, 3)), radius or default_radius, "joints"))
     return capsules, notes
+
+
+def adjacent_links(robot: Robot, links: Sequence[str]) -> set[frozenset[str]]:
+    """The pairs of ``links`` that touch by construction: joined by a URDF joint (of any type,
+    locked or not), or through links outside ``links`` (a flexible joint's rotor, a massless
+    frame), so that they are never checked against each other for self-collision."""
+    chosen = set(links)
+    graph: dict[str, set[str]] = {}
+    for joint in ET.fromstring(robot.urdf_xml).iter("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue
+        a, b = parent.get("link"), child.get("link")
+        graph.setdefault(a, set()).add(b)
+        graph.setdefault(b, set()).add(a)
+    out: set[frozenset[str]] = set()
+    for start in chosen:
+        seen, todo = {start}, [start]
+        while todo:
+            for nxt in graph.get(todo.pop(), ()):
+                if nxt in seen:
+                    continue
+                seen.add(nxt)
+                if nxt in chosen:
+                    out.add(frozenset((start, nxt)))
+                else:
+                    todo.append(nxt)
+    return out
 
 
 def _primary_links(robot: Robot) -> set[int]:

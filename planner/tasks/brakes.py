@@ -33,6 +33,13 @@ from ..ocp.problem import PhaseBounds
 from ..problem import Problem
 from ..robot import Robot
 
+BETWEEN_POWER = 5e-7
+"""Between collocation points a brake may put in power up to this fraction of the peak power (its
+limit times its joint's largest speed, the largest over the brakes) before the mesh refinement
+splits there: half of what the independent check accepts (``planner.checking.Tolerances``'
+``brake_power``), so that its samples, 1 ms apart, hold too. A brake torque is constant over an
+interval while the joint's velocity may cross zero inside it."""
+
 MODE_TOLERANCE = 1e-3
 """|v| [rad/s] below which a braked joint counts as held (mode A) where its brake torque is
 non-zero, and |tau_b| / brake_torque below which the brake counts as released (mode P)."""
@@ -109,10 +116,22 @@ def brake_constraints(
     (0: exact)."""
     torque = _accelerations(robot, brakes, x, u)[1] / ca.DM(brakes.limits)
     v = x[robot.nq :][brakes.v_index.tolist()]
+    columns = robot.nq + brakes.v_index
+
+    def between(x_samples: np.ndarray, _g: np.ndarray) -> np.ndarray:
+        """BETWEEN_POWER x the peak power (each brake's limit times its joint's largest speed,
+        the largest of them) [W], in the constraint's units (divided by each brake's limit)."""
+        peak = float(np.max(brakes.limits * np.max(np.abs(x_samples[:, columns]), axis=0)))
+        return np.maximum(BETWEEN_POWER * peak, 1e-12) / brakes.limits
+
     return [
         Constraint(ca.Function("brake_limit", [x, u], [torque]), -1.0, 1.0, "brake limit"),
         Constraint(
-            ca.Function("brake_dissipation", [x, u], [torque * v]), -np.inf, float(relaxation), "brake"
+            ca.Function("brake_dissipation", [x, u], [torque * v]),
+            -np.inf,
+            float(relaxation),
+            "brake",
+            between,
         ),
     ]
 

@@ -1,10 +1,13 @@
-"""Obstacles as path constraints: every link capsule's signed distance to every obstacle is at
-least ``scene.margin`` at every collocation point.
+"""Obstacles as path constraints: every link capsule's signed distance to every obstacle, and
+to the capsules of ``scene.self_collision``, is at least ``scene.margin`` at every collocation
+point.
 
 The signed distances are exact for a capsule against a circle, a sphere, a box or a convex
 polygon (negative inside: the separating-axis depth), and a lower bound against a cuboid (the
-capsule's axis sampled at spheres that cover it). Between collocation points the clearance can
-be lower than at them; the margin is what covers that, and the independent check
+capsule's axis sampled at spheres that cover it); between two capsules, the exact distance of
+their axes. Between collocation points the clearance can be lower than at them; the margin is
+what covers that: the mesh refinement splits the intervals where it dips below half the margin
+(:data:`BETWEEN_MARGIN`), and the independent check
 (:mod:`planner.checking.clearance`) measures the clearance on the dense samples of the result.
 """
 
@@ -22,11 +25,17 @@ from ..robot import Robot
 from ..robots.collision import (
     Capsule,
     LinkGeometry,
+    adjacent_links,
     capsule_points,
     capsule_points_numeric,
     link_capsules,
     plane_axes,
 )
+
+BETWEEN_MARGIN = 0.5
+"""Between collocation points the clearance may dip below ``scene.margin`` by this fraction of it
+(the mesh refinement splits where it dips further), so that the independent check's clearance,
+which accepts no entry, holds on its own samples with half the margin to spare."""
 
 _EPS2 = 1e-14
 """Added under square roots [m^2], so that a distance of zero has a gradient (shifts it by 1e-7 m)."""
@@ -39,17 +48,20 @@ class Scene:
     capsules: list[Capsule]
     plane: tuple[int, int] | None
     notes: list[str]
+    self_pairs: tuple[tuple[int, int], ...] = ()
+    """Pairs of capsules (indices into ``capsules``) kept apart: ``scene.self_collision``."""
 
 
 def scene_of(problem: Problem, robot: Robot) -> Scene | None:
-    """The robot's capsules and plane for ``problem.scene`` (None without obstacles).
+    """The robot's capsules and plane for ``problem.scene`` (None without obstacles and without
+    self-collision).
 
     Raises:
         ProblemError: a planar obstacle for a robot that is not planar; an unknown link; a link
-            without geometry.
+            without geometry; a self-collision pair naming a link without a capsule.
     """
     spec = problem.scene
-    if not spec.obstacles:
+    if not spec.active:
         return None
     links = {n: LinkGeometry(g.radius, g.segment, g.collide) for n, g in spec.links.items()}
     try:
@@ -65,7 +77,38 @@ def scene_of(problem: Problem, robot: Robot) -> Scene | None:
             )
     if not capsules:
         raise ProblemError("field 'scene.links': no link is checked against the obstacles")
-    return Scene(capsules, plane, notes)
+    return Scene(capsules, plane, notes, _self_pairs(spec, robot, capsules))
+
+
+def _self_pairs(spec, robot: Robot, capsules: list[Capsule]) -> tuple[tuple[int, int], ...]:
+    """The capsule pairs of ``scene.self_collision``: of every two links that no joint joins
+    directly (true), or of the pairs listed, each pair of links once per pair of their capsules."""
+    if not spec.self_collision:
+        return ()
+    names = list(dict.fromkeys(c.link for c in capsules))
+    if spec.self_collision is True:
+        adjacent = adjacent_links(robot, names)
+        wanted = [
+            (a, b) for i, a in enumerate(names) for b in names[i + 1 :] if frozenset((a, b)) not in adjacent
+        ]
+    else:
+        wanted = []
+        for k, (a, b) in enumerate(spec.self_collision):
+            for name in (a, b):
+                if name not in names:
+                    raise ProblemError(
+                        f"field 'scene.self_collision[{k}]': link '{name}' has no capsule; the links "
+                        f"with capsules are {names}"
+                    )
+            wanted.append((a, b))
+    return tuple(
+        (i, j)
+        for a, b in wanted
+        for i, ci in enumerate(capsules)
+        if ci.link == a
+        for j, cj in enumerate(capsules)
+        if cj.link == b
+    )
 
 
 # ---------------------------------------------------------------------------- distances (CasADi)
@@ -78,6 +121,25 @@ def point_segment_distance(p, a, b):
     d = b - a
     t = ca.fmin(ca.fmax(ca.dot(p - a, d) / (ca.dot(d, d) + _EPS2), 0), 1)
     return _norm(p - (a + t * d))
+
+
+def segment_segment_distance(p1, q1, p2, q2):
+    """Distance between the segments [p1, q1] and [p2, q2] (any dimension): the closest points
+    s, t on each (parameters in [0, 1]) by the clamped line solution, t re-clamped and s
+    recomputed where t leaves [0, 1] (Ericson, Real-Time Collision Detection, 5.1.9); continuous
+    in the end points, zero where the segments cross."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = ca.dot(d1, d1), ca.dot(d2, d2), ca.dot(d2, r)
+    c, b = ca.dot(d1, r), ca.dot(d1, d2)
+
+    def clamp(x):
+        return ca.fmin(ca.fmax(x, 0), 1)
+
+    s0 = clamp((b * f - c * e) / (a * e - b * b + _EPS2))
+    t0 = (b * s0 + f) / (e + _EPS2)
+    s = ca.if_else(t0 < 0, clamp(-c / (a + _EPS2)), ca.if_else(t0 > 1, clamp((b - c) / (a + _EPS2)), s0))
+    t = clamp(t0)
+    return _norm(p1 + s * d1 - (p2 + t * d2))
 
 
 def segment_polygon_distance(a, b, vertices: np.ndarray):
@@ -147,7 +209,19 @@ def clearance_function(problem: Problem, robot: Robot, scene: Scene) -> ca.Funct
         for (a, b), c, L in zip(ends, scene.capsules, lengths, strict=True)
         for o in problem.scene.obstacles
     ]
+    values += [self_distance(ends[i], ends[j], scene, i, j) for i, j in scene.self_pairs]
     return ca.Function("clearance", [q], [ca.vertcat(*values)])
+
+
+def self_distance(ends_i, ends_j, scene: Scene, i: int, j: int):
+    """Signed distance [m] between capsules i and j of the scene (in the robot's plane for a
+    planar robot, as its obstacles are)."""
+    if scene.plane is not None:
+        k, m = scene.plane
+        ends_i = [ca.vertcat(p[k], p[m]) for p in ends_i]
+        ends_j = [ca.vertcat(p[k], p[m]) for p in ends_j]
+    radii = scene.capsules[i].radius + scene.capsules[j].radius
+    return segment_segment_distance(ends_i[0], ends_i[1], ends_j[0], ends_j[1]) - radii
 
 
 def capsule_lengths(robot: Robot, scene: Scene) -> list[float]:
@@ -157,12 +231,13 @@ def capsule_lengths(robot: Robot, scene: Scene) -> list[float]:
 
 
 def pair_labels(problem: Problem, scene: Scene) -> list[str]:
-    """Names of the (capsule, obstacle) pairs in the order of :func:`clearance_function`."""
+    """Names of the (capsule, obstacle) pairs, then of the self-collision pairs ('link1 / link3
+    (self)'), in the order of :func:`clearance_function`."""
     return [
         f"{c.link} / {problem.scene.obstacle_label(i)}"
         for c in scene.capsules
         for i in range(len(problem.scene.obstacles))
-    ]
+    ] + [f"{scene.capsules[i].link} / {scene.capsules[j].link} (self)" for i, j in scene.self_pairs]
 
 
 def obstacle_constraints(
@@ -173,9 +248,13 @@ def obstacle_constraints(
     if clearance is None:
         return []
     g = clearance(x[: clearance.size1_in(0)])
-    return [
-        Constraint(ca.Function("clearance", [x, u], [g]), float(problem.scene.margin), np.inf, "clearance")
-    ]
+    margin = float(problem.scene.margin)
+    allowed = max(BETWEEN_MARGIN * margin, 1e-6)
+
+    def between(_x: np.ndarray, values: np.ndarray) -> np.ndarray:
+        return np.full(values.shape[1], allowed)
+
+    return [Constraint(ca.Function("clearance", [x, u], [g]), margin, np.inf, "clearance", between)]
 
 
 def check_boundary_clear(
@@ -191,6 +270,9 @@ def check_boundary_clear(
     if values[worst] < margin:
         link, obstacle = pair_labels(problem, scene)[worst].split(" / ", 1)
         what = "inside" if values[worst] < 0 else "closer than scene.margin to"
+        if obstacle.endswith(" (self)"):  # scene.self_collision
+            obstacle = f"link '{obstacle[: -len(' (self)')]}' (scene.self_collision)"
+            what = "overlapping" if values[worst] < 0 else "closer than scene.margin to"
         raise ProblemError(
             f"field 'task.{at}.q': at the {at} configuration link '{link}' is {what} {obstacle}: "
             f"clearance {values[worst]:.4g} m, at least {margin:g} m expected"
