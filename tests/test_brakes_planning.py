@@ -124,6 +124,27 @@ def test_between_nodes_a_brake_may_put_in_half_the_power_the_check_accepts():
     assert clearance.between(x, np.zeros((2, 2))).tolist() == [BETWEEN_MARGIN * 0.02] * 2
 
 
+def test_a_plan_failed_for_its_brake_power_says_so():
+    """Claim: a converged plan whose verification fails on the brake power alone is "failed"
+    with a reason that names the brake power and its tolerance (before, the reason listed only
+    the passive residual, bounds and boundary, all within their tolerances). Without brakes the
+    reason does not mention them."""
+    from types import SimpleNamespace
+
+    from planner.planning.pipeline import outcome
+    from planner.trajectory import Verification
+
+    figures = dict(max_passive_residual=1.6e-7, max_bound_violation=0.0, max_boundary_error=2e-12)
+    figures.update(samples=100, passive_tolerance=1e-6, bound_tolerance=1e-6)
+    braked = Verification(**figures, max_brake_power=2.9e-5, brake_power_tolerance=1e-6)
+    planned = SimpleNamespace(solution=SimpleNamespace(success=True), verification=braked)
+    status, reason = outcome(planned)
+    assert status == "failed" and reason.endswith("brake power 2.90e-05 W (tolerance 1e-06)"), reason
+    planned.verification = Verification(**{**figures, "max_passive_residual": 2e-6})
+    status, reason = outcome(planned)
+    assert status == "failed" and "brake" not in reason, reason
+
+
 def test_modes_become_phase_bounds():
     """Claim: task.modes [P, A, P] gives three phases: P fixes tau_b = h = 0; A fixes tau_b = 0,
     h = 1 and v2 = 0 where it starts; no other bound. Without modes the hold is 0 everywhere."""

@@ -324,10 +324,15 @@ def outcome(planned: Planned, independent: dict | None = None) -> tuple[str, str
         return "failed", f"the NLP did not converge ({solution.result.status})"
     if not verification.ok:
         v = verification
+        brakes = (
+            f", brake power {v.max_brake_power:.2e} W (tolerance {v.brake_power_tolerance:g})"
+            if v.max_brake_power > 0 or v.brake_power_tolerance > 0
+            else ""
+        )
         return "failed", (
             f"verification failed: passive residual {v.max_passive_residual:.2e} N m "
             f"(tolerance {v.passive_tolerance:g}), bound violation {v.max_bound_violation:.2e}, "
-            f"boundary error {v.max_boundary_error:.2e} (tolerance {v.bound_tolerance:g})"
+            f"boundary error {v.max_boundary_error:.2e} (tolerance {v.bound_tolerance:g}){brakes}"
         )
     if independent is not None and not independent.get("ok", False):
         if "error" in independent:
