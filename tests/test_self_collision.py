@@ -109,7 +109,8 @@ def _problem(tmp_path, scene: str = "scene: {self_collision: true, link_radius: 
 def test_the_pairs_are_the_links_no_joint_joins(tmp_path):
     """Claim: ``true`` on a three-link chain pairs link1 with link3 only; a four-link chain gets
     (1, 3), (1, 4), (2, 4); with joint 2 made flexible (a rotor link between link 1 and link 2)
-    link1 / link2 is still not a pair; a list keeps its own pairs. Damaged (the adjacency
+    link1 / link2 is still not a pair; a list keeps its own pairs; a two-link arm has none (no
+    scene: nothing is constrained or checked). Damaged (the adjacency
     ignored), the three-link chain would pair all three."""
     p = _problem(tmp_path)
     robot = Robot.from_urdf(_chain(tmp_path), gravity=0.0)
@@ -124,6 +125,9 @@ def test_the_pairs_are_the_links_no_joint_joins(tmp_path):
     assert pair_labels(p, scene_of(p, flexible)) == ["link1 / link3 (self)"]
     listed = _problem(tmp_path, "scene: {self_collision: [[link2, link4]]}")
     assert pair_labels(listed, scene_of(listed, four)) == ["link2 / link4 (self)"]
+    two = Robot.from_urdf(_chain(tmp_path, 2), gravity=0.0)
+    assert scene_of(p, two) is None  # every two links of a two-link arm are joined: nothing to keep apart
+    assert clearances(p, two, np.zeros((3, 2)))[0].shape == (3, 0)
     every = len(scene_of(p, robot).capsules)
     assert every * (every - 1) // 2 == 3  # what pairing every link would give
 

@@ -717,6 +717,8 @@ def _clearance(problem: Problem, robot: Robot, t, q, tol: float) -> CheckItem:
         values, labels = clearances(problem, robot, q)
     except ProblemError as exc:
         raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
+    if values.shape[1] == 0:
+        return CheckItem("clearance", 0.0, tol, "m", "no obstacles, and no pair of scene.self_collision")
     i, j = np.unravel_index(int(np.argmin(values)), values.shape)
     least = float(values[i, j])
     where = f"least clearance {least:.4g} m at t = {t[i]:.6g} s, {labels[j]}"

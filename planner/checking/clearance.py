@@ -47,6 +47,8 @@ def clearances(problem: Problem, robot: Robot, q: np.ndarray) -> tuple[np.ndarra
     Raises:
         ProblemError: the scene does not fit the robot (see :func:`planner.tasks.obstacles.scene_of`)."""
     scene = scene_of(problem, robot)
+    if scene is None:  # nothing to keep apart (self-collision on a two-link arm)
+        return np.zeros((len(np.atleast_2d(q)), 0)), []
     capsules, plane, obstacles = scene.capsules, scene.plane, problem.scene.obstacles
     ends = capsule_points_numeric(robot, capsules, q)
     s = np.linspace(0.0, 1.0, AXIS_POINTS)

@@ -54,7 +54,7 @@ class Scene:
 
 def scene_of(problem: Problem, robot: Robot) -> Scene | None:
     """The robot's capsules and plane for ``problem.scene`` (None without obstacles and without
-    self-collision).
+    self-collision pairs).
 
     Raises:
         ProblemError: a planar obstacle for a robot that is not planar; an unknown link; a link
@@ -77,7 +77,10 @@ def scene_of(problem: Problem, robot: Robot) -> Scene | None:
             )
     if not capsules:
         raise ProblemError("field 'scene.links': no link is checked against the obstacles")
-    return Scene(capsules, plane, notes, _self_pairs(spec, robot, capsules))
+    pairs = _self_pairs(spec, robot, capsules)
+    if not spec.obstacles and not pairs:
+        return None  # self-collision asked for, but every two links are joined (a two-link arm)
+    return Scene(capsules, plane, notes, pairs)
 
 
 def _self_pairs(spec, robot: Robot, capsules: list[Capsule]) -> tuple[tuple[int, int], ...]:
