@@ -159,7 +159,9 @@ def link_capsules(
             and _owner(model, k, primary) == fid
         ]
         if ends and all(np.linalg.norm(_origin_in(model, fid, k)) <= 1e-12 for k in ends):
-            continue  # a connector of no length (a flexible joint's rotor): a point, no capsule
+            if bare is not None:
+                bare.append(name)
+            continue  # a connector of no length (a carriage, a flexible joint's rotor): a point, no capsule
         ends = [k for k in ends if np.linalg.norm(_origin_in(model, fid, k)) > 1e-12]
         if not ends and bare is not None:
             bare.append(name)
