@@ -23,7 +23,7 @@ from planner.ocp.solve import uniform_fractions
 from planner.planning import continuation_schedule, plan
 from planner.planning.budget import ENVIRONMENT, Budget
 from planner.planning.parallel import WORKERS_ENV, default_workers
-from planner.planning.screening import coarse_problem, screen
+from planner.planning.screening import AGREEMENT, coarse_problem, screen
 from planner.planning.steps import ocp_solver
 from planner.problem import Problem
 from planner.robots import serial_chain
@@ -710,7 +710,9 @@ def test_the_guesses_marked_to_follow_agreement_are_screened_after_the_starts_ag
 def test_hops_after_starts_that_agree_test_the_agreement():
     """After starts that agreed, ``hop_check`` hops test the agreement (a wide basin can gather
     several starts and still not be the best); without a gain in them hopping stops there, a gain
-    turns them into the usual chain of ``hop_patience``. ``hop_check: 0``: no hops after
+    of more than the agreement's 1e-3 relative turns them into the usual chain of
+    ``hop_patience`` (a smaller one, the same basin a shade lower, only starts another
+    ``hop_check``: tests/test_search.py's next test). ``hop_check: 0``: no hops after
     agreement."""
     problem, task = _task()
     provided = random_paths.provide(GuessRequest(problem, task))
@@ -725,6 +727,12 @@ def test_hops_after_starts_that_agree_test_the_agreement():
     gains = [i for i, row in enumerate(record.hops) if row["improved"]]
     # Spong's start 1 is a slow basin: the check finds a better one
     assert gains and gains[0] < 3, [(r["status"], r["cost"]) for r in record.hops]
+    best, refuted = record.rows[0]["cost"], False
+    for row in record.hops:
+        if row["improved"]:
+            refuted = refuted or best - row["cost"] > AGREEMENT * max(1.0, abs(best))
+            best = row["cost"]
+    assert refuted  # by more than the agreement's 1e-3: the chain goes on for hop_patience
     assert len(record.hops) == 30 or len(record.hops) - 1 - gains[-1] == 6
     _, quiet = screen(
         problem, task, [start, twin], schedule, overrides={**overrides, "hop_check": 0}, hop=provided.hop
@@ -748,6 +756,61 @@ def test_hops_after_starts_that_agree_test_the_agreement():
         hop=hopper(task, spec),
     )
     assert len(stuck.hops) == 3 and not any(r["improved"] for r in stuck.hops), stuck.hops
+
+
+def test_a_gain_within_the_agreement_only_starts_another_check():
+    """Claim (the rule's bookkeeping, with stand-in solves of given costs): after starts that
+    agreed at cost 1.0, a hop at 0.9998 (a gain of 2e-4, inside the agreement's 1e-3) moves the
+    centre and 3 more check hops follow, then hopping stops (5 hops in all); a hop at 0.99 (1e-2)
+    refutes the agreement and the chain runs its 6 hops of patience after it. Damaged (the rule
+    before: any gain above 1e-4 refutes), the first sequence runs 2 + 6 hops."""
+    from types import SimpleNamespace
+
+    from planner.planning.screening import Screening, _hop
+
+    assert AGREEMENT == 1e-3
+
+    def run(costs: list[float]) -> list[dict]:
+        queue = iter(costs)
+
+        def solved(cost: float):
+            return SimpleNamespace(
+                cost=cost,
+                T=1.0,
+                success=True,
+                iterations=1,
+                solve_time_s=0.0,
+                result=SimpleNamespace(status="Solve_Succeeded"),
+                as_guess=lambda label: label,
+            )
+
+        runner = SimpleNamespace(
+            disc=SimpleNamespace(guess=lambda state, control, T: None),
+            submit=lambda guess, schedule: next(queue),
+            solution=solved,
+        )
+        hop = lambda centre, index: SimpleNamespace(state=None, control=None, T=1.0, label=f"hop {index}")  # noqa: E731
+        record = Screening(transcription="stand-in")
+        found = [(1.0, solved(1.0), "start")]
+        _hop(
+            runner,
+            hop,
+            found,
+            record,
+            lambda _m: None,
+            hops=40,
+            patience=6,
+            chains=1,
+            rounds=1,
+            budget=None,
+            check=3,
+        )
+        return record.hops
+
+    small = run([1.0, 0.9998] + [0.9998] * 20)
+    assert len(small) == 5 and [r["improved"] for r in small] == [False, True, False, False, False]
+    large = run([1.0, 0.99] + [0.99] * 20)
+    assert len(large) == 2 + 6 and large[1]["improved"]
 
 
 def test_the_starts_solve_with_their_own_options_and_the_hops_with_the_problems(monkeypatch):

@@ -156,8 +156,9 @@ def _hop(
                     continue
                 found.append((result.cost, result, guess.label))
                 if result.cost < cost - 1e-4 * max(1.0, abs(cost)):
+                    if cost - result.cost > AGREEMENT * max(1.0, abs(cost)):
+                        limit = patience  # another basin: the agreement is refuted, the chain goes on
                     cost, centre, since, row["improved"] = result.cost, result.as_guess(guess.label), 0, True
-                    limit = patience
                     say(f"  new centre: cost {cost:.5g}, T = {result.T:.5g} s")
                 else:
                     since += 1
@@ -174,12 +175,16 @@ def _non_finite(row: dict) -> bool:
     )
 
 
+AGREEMENT = 1e-3
+"""Relative cost difference within which two converged starts count as reaching the same basin."""
+
+
 def _agreeing(found: list[tuple[float, OCPSolution, str]]) -> int:
-    """How many converged starts reached the best cost so far (within 1e-3 relative)."""
+    """How many converged starts reached the best cost so far (within :data:`AGREEMENT` relative)."""
     if not found:
         return 0
     best = min(c for c, _, _ in found)
-    return sum(abs(c - best) <= 1e-3 * max(1.0, abs(best)) for c, _, _ in found)
+    return sum(abs(c - best) <= AGREEMENT * max(1.0, abs(best)) for c, _, _ in found)
 
 
 COARSE_IPOPT_OPTIONS: dict[str, float] = {"max_hessian_perturbation": 1e8}
@@ -343,8 +348,10 @@ def screen(
     cost by more than 1e-4 relative becomes the centre of the next ones (monotonic basin hopping).
     Hopping stops after ``hop_patience`` hops in a row without such a gain, after ``hops`` hops, or
     at the budget. When the starts agreed (and the guesses screened after agreement found nothing
-    better), ``hop_check`` hops test the agreement: without a gain hopping stops after them, with
-    one the chain goes on as above. The hops run in rounds of ``hop_round`` from the same centre
+    better), ``hop_check`` hops test the agreement: without a gain hopping stops after them; a
+    gain of more than the agreement's 1e-3 relative refutes it and the chain goes on as above; a
+    smaller one (the same basin, a shade lower) moves the centre and starts another ``hop_check``
+    hops. The hops run in rounds of ``hop_round`` from the same centre
     (in parallel where there are workers), read in order, so the result depends neither on the
     workers' timing nor on their number. Their solutions join the starts' in the choice of the
     kept basins."""
