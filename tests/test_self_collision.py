@@ -42,8 +42,8 @@ def _distance_function(dim: int) -> ca.Function:
 def test_segment_distances_match_geos_in_the_plane_and_sampling_in_space():
     """Claim: in the plane the distance equals GEOS's to 1e-9 m (segments 1e-5 m or more
     apart) and is below 1e-6 m where they cross; in 3-D it is never above a 1001 x 1001 point
-    sampling of the two segments and below it by at most the sampling's spacing. Damaged (one
-    distance of the end points to the other segment alone), it stays positive on crossings."""
+    sampling of the two segments and below it by at most the sampling's spacing. Damaged (the
+    distances of the end points to the other segment alone), it stays positive on crossings."""
     rng = np.random.default_rng(3)
     planar, spatial = _distance_function(2), _distance_function(3)
     crossing, apart, missed = 0, 0, 0
