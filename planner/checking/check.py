@@ -368,8 +368,9 @@ def check(
     items += _limits(problem, robot, s, t_all, q_all, v_limits, hold, tol.limits)
     if brakes is not None:
         items += _brake_items(brakes, s, tol)
-    if problem.scene.active:
-        items.append(_clearance(problem, robot, t_all, q_all, tol.clearance))
+    clearance = _clearance(problem, robot, t_all, q_all, tol.clearance) if problem.scene.active else None
+    if clearance is not None:
+        items.append(clearance)
     else:
         notes.append("clearance: the problem has no obstacles and no self-collision pairs")
     if problem.objective.energy > 0:
@@ -712,13 +713,15 @@ def _end_effector(problem: Problem, robot: Robot, s: FileSamples, tol: float) ->
     return CheckItem("end effector", worst, tol, "m", where)
 
 
-def _clearance(problem: Problem, robot: Robot, t, q, tol: float) -> CheckItem:
+def _clearance(problem: Problem, robot: Robot, t, q, tol: float) -> CheckItem | None:
+    """The clearance item; None where the scene keeps nothing apart (self-collision on an arm
+    whose links are all joined to each other)."""
     try:
         values, labels = clearances(problem, robot, q)
     except ProblemError as exc:
         raise ProblemError(f"{problem.path or 'problem'}: {exc}") from None
     if values.shape[1] == 0:
-        return CheckItem("clearance", 0.0, tol, "m", "no obstacles, and no pair of scene.self_collision")
+        return None
     i, j = np.unravel_index(int(np.argmin(values)), values.shape)
     least = float(values[i, j])
     where = f"least clearance {least:.4g} m at t = {t[i]:.6g} s, {labels[j]}"

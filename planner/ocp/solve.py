@@ -262,9 +262,7 @@ class OCPSolver:
         bounded = np.isfinite(lower) | np.isfinite(upper)
         if not bounded.any():
             return np.zeros(solution.disc.N)
-        breaks = solution.breaks
-        s = np.arange(samples) / samples
-        t = (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
+        t = interval_samples(solution.breaks, samples)
         x = solution.state_pp()(t)[:, bounded]
         over = np.maximum(x - upper[bounded], lower[bounded] - x)
         return np.maximum(over.max(axis=1), 0.0).reshape(-1, samples).max(axis=1)
@@ -278,9 +276,7 @@ class OCPSolver:
         N = solution.disc.N
         if not checked:
             return np.zeros(N)
-        breaks = solution.breaks
-        s = np.arange(samples) / samples
-        t = (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
+        t = interval_samples(solution.breaks, samples)
         x = solution.state_pp()(t)
         u = np.repeat(solution.controls, samples, axis=0)
         worst = np.zeros(len(t))
@@ -298,10 +294,8 @@ class OCPSolver:
             return np.zeros(solution.disc.N)
         pp = solution.state_pp()
         dpp = pp.derivative()
-        breaks = solution.breaks
         # interval starts included: for Radau and Legendre they are not collocation points
-        s = np.arange(samples) / samples
-        t = (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
+        t = interval_samples(solution.breaks, samples)
         x, xd = pp(t), dpp(t)
         u = np.repeat(solution.controls, samples, axis=0)
         r = np.asarray(ocp.residual.map(len(t))(x.T, xd.T, u.T))
@@ -492,6 +486,13 @@ class OCPSolver:
                 break
         solution.steps = steps
         return solution
+
+
+def interval_samples(breaks: np.ndarray, samples: int) -> np.ndarray:
+    """``samples`` evenly spaced times from the start of each interval of ``breaks``, interval
+    after interval (the refinement's dense samples)."""
+    s = np.arange(samples) / samples
+    return (breaks[:-1, None] + np.diff(breaks)[:, None] * s[None, :]).ravel()
 
 
 def _saturation(

@@ -99,11 +99,15 @@ def _row(label: str, solution: OCPSolution, say: Callable[[str], None]) -> dict:
     }
 
 
+AGREEMENT = 1e-3
+"""Relative cost difference within which two converged starts count as reaching the same basin."""
+
+
 def _distinct(found: list[tuple[float, OCPSolution, str]]) -> list[tuple[float, OCPSolution, str]]:
-    """The distinct basins of ``found`` (costs more than 1e-3 relative apart), best first."""
+    """The distinct basins of ``found`` (costs more than :data:`AGREEMENT` relative apart), best first."""
     basins: list[tuple[float, OCPSolution, str]] = []
     for item in sorted(found, key=lambda item: item[0]):
-        if all(abs(item[0] - c) > 1e-3 * max(1.0, abs(c)) for c, _, _ in basins):
+        if all(abs(item[0] - c) > AGREEMENT * max(1.0, abs(c)) for c, _, _ in basins):
             basins.append(item)
     return basins
 
@@ -173,10 +177,6 @@ def _non_finite(row: dict) -> bool:
         or status.startswith("error")
         or not (math.isfinite(row["cost"]) and math.isfinite(row["T"]))
     )
-
-
-AGREEMENT = 1e-3
-"""Relative cost difference within which two converged starts count as reaching the same basin."""
 
 
 def _agreeing(found: list[tuple[float, OCPSolution, str]]) -> int:
